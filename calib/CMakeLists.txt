@@ -1,0 +1,3 @@
+# calib/: system identification, calibration procedures, parameter sets, Kalibr import.
+kestrel_optional_subdirectory(kalibr)
+kestrel_optional_subdirectory(sysid)

@@ -1,0 +1,3 @@
+# gcs/: kestrel, the terminal ground station.
+kestrel_optional_subdirectory(client)
+kestrel_optional_subdirectory(app)
