@@ -1,5 +1,6 @@
 # tests/: the test suites, one folder per area; integration tests run the real programs.
 kestrel_optional_subdirectory(common)
+kestrel_optional_subdirectory(time)
 kestrel_optional_subdirectory(n1)
 kestrel_optional_subdirectory(sim)
 kestrel_optional_subdirectory(daemon)
