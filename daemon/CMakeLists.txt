@@ -1,4 +1,5 @@
 # daemon/: kestreld, the onboard daemon, and its libraries.
 kestrel_optional_subdirectory(serial)
 kestrel_optional_subdirectory(n1_driver)
+kestrel_optional_subdirectory(control)
 kestrel_optional_subdirectory(app)
