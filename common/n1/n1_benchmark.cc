@@ -1,0 +1,2 @@
+// Time per frame of the N1 codec (placeholder, filled in below).
+#include <benchmark/benchmark.h>
