@@ -2,3 +2,8 @@
 if(TARGET kestrel_serial)
   kestrel_test(daemon_serial_port_test SOURCES serial_port_test.cc DEPS kestrel_serial util)
 endif()
+if(TARGET kestrel_n1_driver)
+  kestrel_test(daemon_n1_driver_test
+    SOURCES n1_driver_test.cc setpoint_test.cc n1_driver_options_test.cc
+    DEPS kestrel_n1_driver kestrel_n1 kestrel_time)
+endif()

@@ -1,0 +1,4 @@
+# daemon/n1_driver: the N1 autopilot driver (state machine, setpoint stream, telemetry), no I/O.
+kestrel_library(kestrel_n1_driver
+  SOURCES n1_driver.cc n1_driver_options.cc setpoint.cc
+  DEPS kestrel_n1 kestrel_math kestrel_time yaml-cpp Eigen3::Eigen)
