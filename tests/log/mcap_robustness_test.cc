@@ -66,6 +66,8 @@ TEST(Truncation, EveryCutOfTheLastPartIsReportedAndRecovered) {
   const uint64_t from = chunks[chunks.size() - 2].chunk_start_offset;
   ASSERT_GT(bytes.size() - from, 1000u);
   const auto out_path = dir / "recovered.mcap";
+  McapWriterOptions recover_options;
+  recover_options.compression = Compression::kNone;  // the loop's cost is compression otherwise
   uint64_t cuts = 0;
   for (uint64_t cut = from; cut <= bytes.size(); ++cut) {
     SCOPED_TRACE("cut at " + std::to_string(cut) + " of " + std::to_string(bytes.size()));
@@ -88,7 +90,8 @@ TEST(Truncation, EveryCutOfTheLastPartIsReportedAndRecovered) {
     for (size_t i = 0; i < chunks.size(); ++i) {
       if (chunks[i].chunk_start_offset + chunks[i].chunk_length <= cut) want = messages_through_chunk[i];
     }
-    const RecoverReport rep = recover(src, out_path);
+    std::filesystem::remove(out_path);  // a new file, not an overwrite (which ext4 flushes)
+    const RecoverReport rep = recover(src, out_path, recover_options);
     ASSERT_EQ(rep.messages, want) << rep.summary();
     ASSERT_EQ(rep.metadata, 1u);
     ASSERT_EQ(rep.channels, 3u);
@@ -263,10 +266,13 @@ TEST(Fuzz, SeededRandomCorruptionNeverCrashesAndIsAlwaysDetected) {
     ASSERT_FALSE(complete);
     ASSERT_FALSE(err->message().empty());
     ++detected_by_stream;
-    // Messages yielded before the damage are intact ones.
+    // Messages yielded before the damage are intact ones: their times and payloads are covered
+    // by the chunk CRC. (Schema and Channel records sit outside the chunks, so that a crash never
+    // loses them; damage to them is caught by the data section CRC at DataEnd, after the messages
+    // that use them were yielded, so a topic name may be wrong until then.)
     for (const auto& m : got) {
       ASSERT_TRUE(std::any_of(expected.begin(), expected.end(), [&](const ExpectedMessage& e) {
-        return e.log_time_ns == m.log_time_ns && e.topic == m.topic && e.data == m.data;
+        return e.log_time_ns == m.log_time_ns && e.sequence == m.sequence && e.data == m.data;
       }));
     }
 
@@ -285,6 +291,7 @@ TEST(Fuzz, SeededRandomCorruptionNeverCrashesAndIsAlwaysDetected) {
 
     // Recovery always produces a valid file (checked on a subset to keep the test short).
     if (it % 10 == 0) {
+      std::filesystem::remove(dir / "rec.mcap");
       const RecoverReport rep = recover(src, dir / "rec.mcap");
       ASSERT_LE(rep.messages, expected.size());
       const auto rec = test::read_file(dir / "rec.mcap");

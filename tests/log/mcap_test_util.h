@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -17,12 +18,23 @@
 
 namespace kestrel::log::test {
 
-// A fresh folder under the system temp folder, removed at destruction.
+// A fresh folder, removed at destruction: under $TMPDIR if set, else in /dev/shm when there is one
+// (tests that create thousands of small files would otherwise wait on a disk mounted with online
+// discard), else under the system temp folder.
+inline std::filesystem::path temp_root() {
+  if (const char* t = std::getenv("TMPDIR"); t != nullptr && *t != '\0') return t;
+  std::error_code ec;
+  if (std::filesystem::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0) {
+    return "/dev/shm";
+  }
+  return std::filesystem::temp_directory_path();
+}
+
 class TempDir {
  public:
   TempDir() {
     static int counter = 0;
-    path_ = std::filesystem::temp_directory_path() /
+    path_ = temp_root() /
             ("kestrel-log-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
