@@ -1,0 +1,231 @@
+#include "daemon/app/dds_bridge.h"
+
+#include <cmath>
+#include <limits>
+
+#include "common/dds/names.h"
+#include "common/dds/reader.h"
+#include "common/dds/sample.h"
+#include "common/dds/writer.h"
+#include "common/msgs/topics.h"
+#include "common/msgs/types.h"
+
+namespace kestrel::daemon {
+namespace {
+
+namespace topics = msgs::topics;
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+void set_header(msgs::Header& h, int64_t stamp_ns, const char* frame_id) {
+  h.stamp = dds::to_ros_time(stamp_ns);
+  dds::set_string(h.frame_id, frame_id);
+}
+
+void set_vec(msgs::Vector3& out, const Eigen::Vector3d& v) {
+  out.x = v.x();
+  out.y = v.y();
+  out.z = v.z();
+}
+
+uint8_t link_code(LinkState s) {
+  switch (s) {
+    case LinkState::kDisconnected: return kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_DOWN;
+    case LinkState::kStreaming: return kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_UP;
+    default: return kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_CONNECTING;
+  }
+}
+
+uint8_t authority_code(AuthorityState s) {
+  switch (s) {
+    case AuthorityState::kNoAuthority:
+    case AuthorityState::kReleasing:
+      return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_RELEASED;
+    case AuthorityState::kRequesting:
+      return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_REQUESTING;
+    case AuthorityState::kInControl:
+      return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED;
+    case AuthorityState::kRefused:
+      return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_REFUSED;
+    case AuthorityState::kLost:
+      return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_LOST;
+  }
+  return kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_UNKNOWN;
+}
+
+uint8_t mode_switch_code(const N1Telemetry& t) {
+  if (!t.rc_valid) return kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_UNKNOWN;
+  if (t.rc_mode > 4000) return kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_F;
+  if (t.rc_mode < -4000) return kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_P;
+  return kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A;
+}
+
+}  // namespace
+
+struct DdsBridge::Impl {
+  Impl(dds::Participant& p, std::string v)
+      : vehicle(std::move(v)),
+        status(p, dds::topic_name(vehicle, topics::kStatus), msgs::QosProfile::kLatched),
+        link(p, dds::topic_name(vehicle, topics::kLink), msgs::QosProfile::kLatched),
+        autopilot(p, dds::topic_name(vehicle, topics::kAutopilotState),
+                  msgs::QosProfile::kSensorData),
+        imu(p, dds::topic_name(vehicle, topics::kAutopilotImu), msgs::QosProfile::kSensorData),
+        battery(p, dds::topic_name(vehicle, topics::kBattery), msgs::QosProfile::kDefault),
+        commands(p, dds::topic_name(vehicle, topics::kCommand), msgs::QosProfile::kDefault),
+        acks(p, dds::topic_name(vehicle, topics::kCommandAck), msgs::QosProfile::kDefault) {}
+  std::string vehicle;
+  dds::Writer<msgs::VehicleStatus> status;
+  dds::Writer<msgs::LinkHealth> link;
+  dds::Writer<msgs::AutopilotState> autopilot;
+  dds::Writer<msgs::Imu> imu;
+  dds::Writer<msgs::BatteryState> battery;
+  dds::Reader<msgs::Command> commands;
+  dds::Writer<msgs::CommandAck> acks;
+};
+
+DdsBridge::DdsBridge(dds::Participant& participant, std::string vehicle)
+    : impl_(std::make_unique<Impl>(participant, std::move(vehicle))) {}
+
+DdsBridge::~DdsBridge() = default;
+
+void DdsBridge::publish_broadcast(const N1Telemetry& t, int64_t stamp_ns) {
+  dds::Sample<msgs::AutopilotState> s;
+  set_header(s->header, stamp_ns, "ned");
+  s->presence = t.presence;
+  s->broadcast_seq = static_cast<uint16_t>(t.sequence);
+  s->time_ticks = t.ticks_400hz;
+  s->time_ns = t.time_ns;
+  s->time_sync_flag = t.time_sync_flag;
+  s->q_ned_frd = {t.q_n_d.x(), t.q_n_d.y(), t.q_n_d.z(), t.q_n_d.w()};
+  set_vec(s->acceleration, t.acc_raw);
+  set_vec(s->v_ned_mps, t.v_n_mps);
+  s->velocity_health = t.velocity_health;
+  set_vec(s->w_frd_radps, t.w_d_radps);
+  s->latitude_rad = t.latitude_rad;
+  s->longitude_rad = t.longitude_rad;
+  s->altitude_m = static_cast<float>(t.altitude_m);
+  s->height_m = static_cast<float>(t.height_m);
+  s->position_health = t.position_health;
+  s->magnetometer[0] = t.mag_x;
+  s->magnetometer[1] = t.mag_y;
+  s->magnetometer[2] = t.mag_z;
+  s->rc_roll = t.rc_roll;
+  s->rc_pitch = t.rc_pitch;
+  s->rc_yaw = t.rc_yaw;
+  s->rc_throttle = t.rc_throttle;
+  s->rc_mode = t.rc_mode;
+  s->rc_gear = t.rc_gear;
+  s->gimbal_rpy_deg = {t.gimbal_roll, t.gimbal_pitch, t.gimbal_yaw};
+  s->flight_status = t.flight_status_valid ? t.flight_status : 0;
+  s->battery_pct = t.battery_valid ? t.battery_pct : 255;
+  s->control_mode = t.control_info_valid ? t.control_mode : 255;
+  s->control_device = t.control_info_valid ? t.control_device : 255;
+  impl_->autopilot.write(*s, stamp_ns);
+
+  // sensor_msgs/Imu in the paper's body frame (FLU), orientation body -> world (north-west-up).
+  dds::Sample<msgs::Imu> imu;
+  set_header(imu->header, stamp_ns, "base_link");
+  imu->orientation = {t.q_w_b.x(), t.q_w_b.y(), t.q_w_b.z(), t.q_w_b.w()};
+  set_vec(imu->angular_velocity, t.w_b_radps);
+  set_vec(imu->linear_acceleration, t.acc_zup);
+  if (!t.attitude_valid) imu->orientation_covariance[0] = -1.0;
+  if (!t.angular_rate_valid) imu->angular_velocity_covariance[0] = -1.0;
+  if (!t.acceleration_valid) imu->linear_acceleration_covariance[0] = -1.0;
+  impl_->imu.write(*imu, stamp_ns);
+}
+
+void DdsBridge::publish_status(const N1Driver& driver, const DaemonHealth& health,
+                               int64_t stamp_ns) {
+  const N1Telemetry& t = driver.telemetry();
+  const N1Status& st = driver.status();
+  const N1LinkHealth& h = driver.link_health();
+
+  dds::Sample<msgs::VehicleStatus> s;
+  set_header(s->header, stamp_ns, "");
+  dds::set_string(s->vehicle, impl_->vehicle);
+  s->link_state = link_code(st.link);
+  if (st.link == LinkState::kDisconnected && h.link_losses > 0) {
+    s->link_state = kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_LOST;
+  }
+  s->authority_state = authority_code(st.authority);
+  dds::set_string(s->driver_state, std::string(link_state_name(st.link)) + "/" +
+                                       authority_state_name(st.authority));
+  s->flight_status = t.flight_status_valid ? t.flight_status : 0;
+  s->battery_pct = t.battery_valid ? static_cast<float>(t.battery_pct) : kNaNf;
+  s->control_device = t.control_info_valid ? t.control_device : 255;
+  s->control_mode = t.control_info_valid ? t.control_mode : 255;
+  s->mode_switch = mode_switch_code(t);
+  s->broadcast_rate_hz = static_cast<float>(h.broadcast_rate_hz);
+  s->setpoint_rate_hz = static_cast<float>(h.setpoint_rate_hz);
+  dds::set_string(s->estimator_state, health.estimator_state);
+  dds::set_string(s->controller_state, health.controller_state);
+  dds::set_string(s->firmware_version, st.version_name);
+  dds::set_string(s->last_error, st.text);
+  s->uptime_ns = health.uptime_ns;
+  impl_->status.write(*s, stamp_ns);
+
+  dds::Sample<msgs::LinkHealth> l;
+  set_header(l->header, stamp_ns, "");
+  dds::set_string(l->vehicle, impl_->vehicle);
+  dds::set_string(l->port, health.port);
+  l->broadcast_rate_hz = static_cast<float>(h.broadcast_rate_hz);
+  l->setpoint_rate_hz = static_cast<float>(h.setpoint_rate_hz);
+  l->frames_ok = h.frames_ok;
+  l->frames_sent = h.setpoints_sent;
+  l->crc16_errors = h.crc16_errors;
+  l->crc32_errors = h.crc32_errors;
+  l->bytes_discarded = h.discarded_bytes;
+  l->sequence_gaps = h.broadcast_gaps;
+  l->retransmissions = h.retransmissions;
+  l->ack_timeouts = h.timeouts;
+  l->last_frame_age_ns = h.last_frame_age_ns;
+  impl_->link.write(*l, stamp_ns);
+
+  if (t.battery_valid) {
+    dds::Sample<msgs::BatteryState> b;
+    set_header(b->header, stamp_ns, "");
+    b->voltage = kNaNf;
+    b->temperature = kNaNf;
+    b->current = kNaNf;
+    b->charge = kNaNf;
+    b->capacity = kNaNf;
+    b->design_capacity = 4.5f;  // Ah, TB47D 6S 4500 mAh
+    b->percentage = static_cast<float>(t.battery_pct) / 100.0f;
+    b->power_supply_status = 2;      // discharging
+    b->power_supply_health = 0;      // unknown
+    b->power_supply_technology = 3;  // LiPo
+    b->present = true;
+    impl_->battery.write(*b, stamp_ns);
+  }
+}
+
+std::vector<CommandRequest> DdsBridge::take_commands() {
+  std::vector<CommandRequest> out;
+  impl_->commands.take_each([&](const msgs::Command& c, const dds_sample_info_t&) {
+    if (dds::str(c.vehicle) != impl_->vehicle) return;
+    CommandRequest r;
+    r.request_id = c.request_id;
+    r.source = std::string(dds::str(c.source));
+    r.kind = c.kind <= static_cast<uint8_t>(CommandKind::kAttitude)
+                 ? static_cast<CommandKind>(c.kind)
+                 : CommandKind::kNone;
+    r.target_height_m = c.target_height_m;
+    r.position_w_m = {c.position_w_m.x, c.position_w_m.y, c.position_w_m.z};
+    r.yaw_w_rad = c.yaw_w_rad;
+    for (double p : dds::view(c.params)) r.params.push_back(p);
+    out.push_back(std::move(r));
+  });
+  return out;
+}
+
+void DdsBridge::publish_reply(const CommandReply& reply) {
+  dds::Sample<msgs::CommandAck> a;
+  set_header(a->header, reply.stamp_ns, "");
+  a->request_id = reply.request_id;
+  dds::set_string(a->source, reply.source);
+  a->kind = static_cast<uint8_t>(reply.kind);
+  a->state = static_cast<uint8_t>(reply.state);
+  dds::set_string(a->reason, reply.reason);
+  impl_->acks.write(*a, reply.stamp_ns);
+}
+
+}  // namespace kestrel::daemon

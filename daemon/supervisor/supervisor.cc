@@ -1,0 +1,293 @@
+#include "daemon/supervisor/supervisor.h"
+
+#include <cmath>
+#include <utility>
+
+#include "common/time/clock.h"
+
+namespace kestrel::daemon {
+namespace {
+
+constexpr uint8_t kFlightStatusStandby = 1;
+constexpr uint8_t kFlightStatusInAir = 3;
+constexpr uint8_t kFlightStatusLanded = 5;
+constexpr double kOnGroundHeight_m = 0.3;
+
+bool moves_vehicle(CommandKind k) {
+  switch (k) {
+    case CommandKind::kTakeOff:
+    case CommandKind::kLand:
+    case CommandKind::kHold:
+    case CommandKind::kGoHome:
+    case CommandKind::kAbort:
+    case CommandKind::kAttitude:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+const char* command_kind_name(CommandKind k) {
+  switch (k) {
+    case CommandKind::kNone: return "none";
+    case CommandKind::kTakeOff: return "takeoff";
+    case CommandKind::kLand: return "land";
+    case CommandKind::kHold: return "hold";
+    case CommandKind::kGoto: return "goto";
+    case CommandKind::kRelease: return "release";
+    case CommandKind::kObtain: return "obtain";
+    case CommandKind::kGoHome: return "go_home";
+    case CommandKind::kAbort: return "abort";
+    case CommandKind::kAttitude: return "attitude";
+  }
+  return "unknown";
+}
+
+const char* command_state_name(CommandState s) {
+  switch (s) {
+    case CommandState::kAccepted: return "accepted";
+    case CommandState::kRejected: return "rejected";
+    case CommandState::kDone: return "done";
+    case CommandState::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+const char* activity_name(Activity a) {
+  switch (a) {
+    case Activity::kIdle: return "idle";
+    case Activity::kTakingOff: return "autopilot_takeoff";
+    case Activity::kLanding: return "autopilot_land";
+    case Activity::kGoingHome: return "autopilot_go_home";
+    case Activity::kHolding: return "hold";
+    case Activity::kAttitude: return "attitude_setpoint";
+  }
+  return "unknown";
+}
+
+Supervisor::Supervisor(SupervisorOptions options, N1Driver& driver)
+    : options_(options), driver_(driver) {}
+
+void Supervisor::reply(const CommandRequest& r, CommandState s, std::string reason, int64_t now_ns) {
+  replies_.push_back(CommandReply{r.request_id, r.source, r.kind, s, std::move(reason), now_ns});
+}
+
+std::vector<CommandReply> Supervisor::take_replies() { return std::exchange(replies_, {}); }
+
+bool Supervisor::airborne() const {
+  const N1Telemetry& t = driver_.telemetry();
+  return t.flight_status_valid && t.flight_status == kFlightStatusInAir && t.position_valid &&
+         t.height_m >= options_.airborne_height_m;
+}
+
+bool Supervisor::on_ground() const {
+  const N1Telemetry& t = driver_.telemetry();
+  if (!t.flight_status_valid) return false;
+  const bool status_ground =
+      t.flight_status == kFlightStatusStandby || t.flight_status == kFlightStatusLanded;
+  return status_ground && (!t.position_valid || t.height_m < kOnGroundHeight_m);
+}
+
+void Supervisor::submit(const CommandRequest& r, int64_t now_ns) {
+  if (r.request_id == 0) {
+    reply(r, CommandState::kRejected, "request_id 0 is invalid", now_ns);
+    return;
+  }
+  if (driver_.link_state() != LinkState::kStreaming) {
+    reply(r, CommandState::kRejected,
+          std::string("no autopilot telemetry (N1 link: ") + link_state_name(driver_.link_state()) +
+              ")",
+          now_ns);
+    return;
+  }
+  switch (r.kind) {
+    case CommandKind::kNone:
+      reply(r, CommandState::kRejected, "unknown command kind", now_ns);
+      return;
+    case CommandKind::kGoto:
+      reply(r, CommandState::kRejected,
+            "goto needs the position controller (NMPC), which this build does not run yet", now_ns);
+      return;
+    case CommandKind::kRelease:
+      if (running_) finish(CommandState::kFailed, "superseded by release", now_ns);
+      driver_.release_control();
+      activity_ = Activity::kIdle;
+      reply(r, CommandState::kAccepted, "", now_ns);
+      reply(r, CommandState::kDone, "control released", now_ns);
+      return;
+    case CommandKind::kObtain:
+      driver_.request_control();
+      reply(r, CommandState::kAccepted, "", now_ns);
+      if (driver_.in_control()) reply(r, CommandState::kDone, "in control", now_ns);
+      else reply(r, CommandState::kDone, "requested (see authority state)", now_ns);
+      return;
+    case CommandKind::kTakeOff:
+      if (airborne()) {
+        reply(r, CommandState::kRejected, "already in the air", now_ns);
+        return;
+      }
+      break;
+    case CommandKind::kLand:
+    case CommandKind::kGoHome:
+      if (on_ground()) {
+        reply(r, CommandState::kRejected, "already on the ground", now_ns);
+        return;
+      }
+      break;
+    case CommandKind::kHold:
+    case CommandKind::kAbort:
+      break;
+    case CommandKind::kAttitude: {
+      if (r.params.size() != 5) {
+        reply(r, CommandState::kRejected,
+              "attitude needs 5 params: roll_rad pitch_rad thrust_N yaw_rate_radps duration_s",
+              now_ns);
+        return;
+      }
+      for (double p : r.params) {
+        if (!std::isfinite(p)) {
+          reply(r, CommandState::kRejected, "attitude params must be finite", now_ns);
+          return;
+        }
+      }
+      if (std::abs(r.params[0]) > options_.max_attitude_rad ||
+          std::abs(r.params[1]) > options_.max_attitude_rad) {
+        reply(r, CommandState::kRejected, "attitude beyond the supervisor's limit", now_ns);
+        return;
+      }
+      if (r.params[4] <= 0.0 || r.params[4] > options_.max_attitude_duration_s) {
+        reply(r, CommandState::kRejected, "attitude duration out of (0, max]", now_ns);
+        return;
+      }
+      if (!airborne()) {
+        reply(r, CommandState::kRejected, "attitude setpoints need the vehicle in the air", now_ns);
+        return;
+      }
+      break;
+    }
+  }
+  if (running_ && moves_vehicle(r.kind)) {
+    finish(CommandState::kFailed, std::string("superseded by ") + command_kind_name(r.kind),
+           now_ns);
+  }
+  start(r, now_ns);
+}
+
+void Supervisor::start(const CommandRequest& r, int64_t now_ns) {
+  reply(r, CommandState::kAccepted, "", now_ns);
+  driver_.request_control();
+  driver_.clear_setpoint();
+  task_result_.reset();
+  ++task_epoch_;
+  running_ = Running{r, now_ns, false, false, false, 0.0};
+  switch (r.kind) {
+    case CommandKind::kTakeOff: activity_ = Activity::kTakingOff; break;
+    case CommandKind::kLand: activity_ = Activity::kLanding; break;
+    case CommandKind::kGoHome: activity_ = Activity::kGoingHome; break;
+    case CommandKind::kHold:
+    case CommandKind::kAbort:
+      activity_ = Activity::kHolding;
+      running_.reset();
+      reply(r, CommandState::kDone, "holding", now_ns);
+      break;
+    case CommandKind::kAttitude:
+      activity_ = Activity::kAttitude;
+      running_->duration_s = r.params[4];
+      break;
+    default: break;
+  }
+}
+
+void Supervisor::finish(CommandState s, std::string reason, int64_t now_ns) {
+  if (!running_) return;
+  reply(running_->request, s, std::move(reason), now_ns);
+  running_.reset();
+}
+
+void Supervisor::step_task(N1Task task, int64_t now_ns) {
+  Running& run = *running_;
+  if (!run.task_sent) {
+    if (!driver_.in_control()) {
+      if (now_ns - run.started_ns > options_.authority_wait_ns) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kFailed,
+               std::string("no control authority (") +
+                   authority_state_name(driver_.authority_state()) +
+                   "): is the remote's mode switch in F?",
+               now_ns);
+      }
+      return;
+    }
+    const uint64_t epoch = task_epoch_;
+    run.task_sent = driver_.request_task(task, [this, epoch](const TaskResult& result) {
+      if (epoch == task_epoch_) task_result_ = result;
+    });
+    return;
+  }
+  if (!run.task_started) {
+    if (!task_result_) return;
+    if (task_result_->outcome != TaskOutcome::kStarted) {
+      const std::string why = std::string("autopilot refused ") + task_name(task) + ": " +
+                              task_outcome_name(task_result_->outcome);
+      activity_ = Activity::kIdle;
+      finish(CommandState::kFailed, why, now_ns);
+      return;
+    }
+    run.task_started = true;
+  }
+}
+
+void Supervisor::step(int64_t now_ns) {
+  if (activity_ == Activity::kHolding) {
+    if (driver_.in_control()) driver_.set_velocity_setpoint(VelocitySetpoint{});
+    return;
+  }
+  if (!running_) return;
+  Running& run = *running_;
+  const double elapsed_s = time::to_s(now_ns - run.started_ns);
+  switch (run.request.kind) {
+    case CommandKind::kTakeOff:
+      step_task(N1Task::kTakeOff, now_ns);
+      if (running_ && run.task_started && airborne()) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kDone, "airborne", now_ns);
+      } else if (running_ && now_ns - run.started_ns > options_.takeoff_timeout_ns) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kFailed, "take-off did not complete in time", now_ns);
+      }
+      return;
+    case CommandKind::kLand:
+    case CommandKind::kGoHome:
+      step_task(run.request.kind == CommandKind::kLand ? N1Task::kLand : N1Task::kGoHome, now_ns);
+      if (running_ && run.task_started && on_ground()) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kDone, "on the ground", now_ns);
+      } else if (running_ && now_ns - run.started_ns > options_.land_timeout_ns) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kFailed, "landing did not complete in time", now_ns);
+      }
+      return;
+    case CommandKind::kAttitude: {
+      if (!driver_.in_control()) {
+        activity_ = Activity::kIdle;
+        finish(CommandState::kFailed, "control authority lost", now_ns);
+        return;
+      }
+      if (elapsed_s >= run.duration_s) {
+        activity_ = Activity::kHolding;
+        finish(CommandState::kDone, "attitude setpoint held for its duration; holding", now_ns);
+        driver_.set_velocity_setpoint(VelocitySetpoint{});
+        return;
+      }
+      const std::vector<double>& p = run.request.params;
+      driver_.set_attitude_setpoint(AttitudeThrustSetpoint{p[0], p[1], p[2], p[3]});
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+}  // namespace kestrel::daemon
