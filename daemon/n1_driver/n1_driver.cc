@@ -664,6 +664,11 @@ void N1Driver::on_authority_reply(const n1::SendOutcome& o, uint64_t epoch, bool
     return;
   }
   status_.authority_code = reply->code;
+  if (reply->code == n1::kAckNoAuthorization) {
+    // The autopilot forgot the activation (it restarted while its broadcast went on): start over.
+    lose_link(now, "the autopilot answered 'not activated' (0xFF01) to " + std::string(what));
+    return;
+  }
   const auto code = static_cast<n1::AuthorityCode>(reply->code);
   if (!obtain) {
     if (code == n1::AuthorityCode::kReleaseInProgress && ++m.in_progress_replies <= options_.authority_in_progress_limit) {

@@ -7,3 +7,8 @@ if(TARGET kestrel_n1_driver)
     SOURCES n1_driver_test.cc setpoint_test.cc n1_driver_options_test.cc
     DEPS kestrel_n1_driver kestrel_n1 kestrel_time)
 endif()
+if(TARGET kestrel_n1_driver AND TARGET kestrel_serial AND TARGET kestrel_n1_emulator)
+  kestrel_test(daemon_n1_driver_emulator_test
+    SOURCES n1_driver_emulator_test.cc
+    DEPS kestrel_n1_driver kestrel_serial kestrel_n1_emulator kestrel_time util)
+endif()
