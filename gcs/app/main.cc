@@ -1,0 +1,308 @@
+// kestrel: the terminal ground station. Thin: parses the command line and calls kestrel_gcs_client.
+//   kestrel status | sim | takeoff | land | hold | demo   (each with --help and --json)
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "common/dds/error.h"
+#include "common/dds/names.h"
+#include "common/dds/participant.h"
+#include "common/msgs/topics.h"
+#include "gcs/client/command.h"
+#include "gcs/client/demo.h"
+#include "gcs/client/exit_codes.h"
+#include "gcs/client/interrupt.h"
+#include "gcs/client/names.h"
+#include "gcs/client/sim_runner.h"
+#include "gcs/client/status.h"
+
+namespace {
+
+using namespace kestrel;
+using namespace kestrel::gcs;
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+
+std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
+
+double steady_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+int usage_error(const std::string& what) {
+  std::fprintf(stderr, "kestrel: %s\n", what.c_str());
+  return kExitUsage;
+}
+
+// Validates the vehicle name as a usage error.
+std::optional<int> check_vehicle(const std::string& vehicle) {
+  if (auto e = dds::vehicle_name_error(vehicle)) return usage_error(*e);
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------- status
+struct StatusArgs {
+  std::string vehicle;
+  double timeout_s = 3.0;
+  bool json = false;
+  bool watch = false;
+};
+
+int cmd_status(const StatusArgs& a) {
+  if (!a.vehicle.empty()) {
+    if (auto rc = check_vehicle(a.vehicle)) return *rc;
+  }
+  if (!(a.timeout_s >= 0)) return usage_error("--timeout must be >= 0");
+  dds::Participant participant;
+  StatusMonitor monitor(participant, a.vehicle);
+  const double start = steady_s();
+  // Without --watch: return once every vehicle found has reported, and discovery has been quiet for
+  // this long (so that a second vehicle is not missed), or at the timeout.
+  constexpr double kSettleS = 0.5;
+  double last_news = start;
+  std::size_t known = 0;
+  for (;;) {
+    const auto changed = monitor.poll(20'000'000);
+    if (monitor.vehicles().size() != known) {
+      known = monitor.vehicles().size();
+      last_news = steady_s();
+    }
+    if (a.watch) {
+      if (a.json) {
+        for (const std::string& v : changed) {
+          const VehicleView& view = monitor.vehicles().at(v);
+          if (view.status) std::cout << to_json(view).dump() << std::endl;
+        }
+      } else if (!changed.empty()) {
+        std::cout << "\033[2J\033[H" << format_table(monitor.vehicles()) << std::flush;
+      }
+      if (interrupted()) return monitor.vehicles().empty() ? kExitTimeout : kExitOk;
+      if (a.timeout_s > 0 && steady_s() - start > a.timeout_s) break;
+      continue;
+    }
+    const double now = steady_s();
+    const bool settled = !a.vehicle.empty() || now - last_news > kSettleS;
+    if ((monitor.complete() && settled) || now - start > a.timeout_s || interrupted()) break;
+  }
+  std::size_t seen = 0;
+  for (const auto& [v, view] : monitor.vehicles()) seen += view.status ? 1 : 0;
+  if (!a.watch) {
+    if (a.json) {
+      for (const auto& [v, view] : monitor.vehicles()) {
+        if (view.status) std::cout << to_json(view).dump() << "\n";
+      }
+      std::cout << std::flush;
+    } else if (seen > 0) {
+      std::cout << format_table(monitor.vehicles());
+    }
+  }
+  if (seen == 0) {
+    const std::string who = a.vehicle.empty() ? "no vehicle" : "no status of vehicle '" + a.vehicle + "'";
+    std::fprintf(stderr, "kestrel status: %s seen within %.1f s (DDS domain %u)\n", who.c_str(), a.timeout_s,
+                 participant.domain_id());
+    return kExitTimeout;
+  }
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------- commands
+struct CommandArgs {
+  std::string vehicle = std::string(msgs::kDefaultVehicle);
+  double timeout_s = 10.0;
+  bool wait_done = false;
+  bool json = false;
+  double height_m = NAN;
+};
+
+int cmd_command(std::uint8_t kind, const CommandArgs& a) {
+  if (auto rc = check_vehicle(a.vehicle)) return *rc;
+  if (!(a.timeout_s > 0)) return usage_error("--timeout must be > 0");
+  if (!std::isnan(a.height_m) && !(a.height_m > 0 && a.height_m <= 120)) {
+    return usage_error("--height must be in (0, 120] m");
+  }
+  dds::Participant participant;
+  CommandClient client(participant, a.vehicle);
+  CommandRequest req;
+  req.kind = kind;
+  req.target_height_m = a.height_m;
+  const CommandResult r = client.run(req, a.wait_done, to_ns(a.timeout_s));
+  if (a.json) {
+    std::cout << to_json(r).dump() << std::endl;
+  } else {
+    std::printf("%s %s: %s%s%s (%.2f s)\n", a.vehicle.c_str(), r.kind.c_str(), to_string(r.outcome),
+                r.reason.empty() ? "" : ": ", r.reason.c_str(), r.elapsed_s);
+  }
+  return exit_code(r.outcome);
+}
+
+// ---------------------------------------------------------------- sim
+struct SimArgs {
+  SimOptions sim;
+  std::optional<std::uint64_t> seed;
+  bool quiet = false;
+  bool json = false;
+};
+
+int cmd_sim(SimArgs a) {
+  a.sim.seed = a.seed;
+  a.sim.log_to_files = a.quiet || a.json;
+  if (auto e = a.sim.validate()) return usage_error(*e);
+  SimRunner runner(a.sim);
+  auto event = [&](const std::string& what, const std::string& detail) {
+    if (a.json) {
+      std::cout << nlohmann::json{{"event", what}, {"detail", detail}, {"vehicle", a.sim.vehicle},
+                                  {"pty_link", runner.pty_link()}, {"run_dir", runner.run_dir()}}
+                       .dump()
+                << std::endl;
+    } else {
+      std::fprintf(stderr, "kestrel sim: %s%s%s\n", what.c_str(), detail.empty() ? "" : ": ", detail.c_str());
+    }
+  };
+  try {
+    runner.start();
+  } catch (const std::exception& e) {
+    event("failed", e.what());
+    runner.stop();
+    return interrupted() ? kExitInterrupted : kExitChildFailed;
+  }
+  event("running", "kestrel-sim and kestreld for vehicle " + a.sim.vehicle + " on " + runner.pty_link() +
+                       (a.sim.lockstep ? " (lockstep " + runner.lockstep_path() + ")" : "") + "; Ctrl-C stops");
+  int rc = kExitOk;
+  while (!interrupted()) {
+    if (auto died = runner.check()) {
+      event("child died", *died);
+      rc = kExitChildFailed;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const auto notes = runner.stop();
+  for (const std::string& n : notes) event("stop", n);
+  if (rc == kExitOk && !notes.empty()) rc = kExitChildFailed;
+  event("stopped", rc == kExitOk ? "cleanly" : "with errors");
+  return rc;
+}
+
+// ---------------------------------------------------------------- demo
+struct DemoArgs {
+  DemoOptions demo;
+  std::optional<std::uint64_t> seed;
+  bool json = false;
+  bool keep_logs = false;
+};
+
+int cmd_demo(DemoArgs a) {
+  a.demo.sim.seed = a.seed;
+  a.demo.sim.log_to_files = true;
+  if (auto e = a.demo.validate()) return usage_error(*e);
+  const DemoReport r = run_demo(a.demo, a.json ? nullptr : stderr);
+  if (a.json) {
+    std::cout << to_json(r).dump() << std::endl;
+  } else {
+    std::cout << format_report(r);
+    if (!r.ok && !r.run_dir.empty()) std::cout << "  logs of kestrel-sim and kestreld in " << r.run_dir << "\n";
+  }
+  if (r.ok && !a.keep_logs && !r.run_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(r.run_dir, ec);
+  }
+  return r.exit_code;
+}
+
+void add_vehicle(CLI::App* app, std::string& vehicle, const std::string& help) {
+  app->add_option("--vehicle", vehicle, help);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kestrel: the ground station of the Kestrel drone stack (vehicles on DDS domain ROS_DOMAIN_ID)"};
+  app.require_subcommand(1);
+  app.footer(kExitCodeHelp);
+
+  StatusArgs status;
+  CLI::App* status_cmd = app.add_subcommand("status", "Show every vehicle's status and link health");
+  status_cmd->add_option("--vehicle", status.vehicle, "Only this vehicle (default: every vehicle seen)");
+  status_cmd->add_option("--timeout", status.timeout_s, "Seconds to listen (with --watch: 0 = until Ctrl-C)")
+      ->capture_default_str();
+  status_cmd->add_flag("--json", status.json, "One JSON object per vehicle and line");
+  status_cmd->add_flag("--watch", status.watch, "Keep printing updates");
+  status_cmd->footer(kExitCodeHelp);
+
+  SimArgs sim;
+  CLI::App* sim_cmd = app.add_subcommand("sim", "Run kestrel-sim and kestreld locally until Ctrl-C");
+  sim_cmd->add_option("--scenario", sim.sim.scenario, "Scenario file (YAML) for kestrel-sim")->check(CLI::ExistingFile);
+  sim_cmd->add_option("--seed", sim.seed, "Random seed of the simulation");
+  sim_cmd->add_flag("--lockstep", sim.sim.lockstep, "Simulated time advances only as fast as kestreld consumes it");
+  add_vehicle(sim_cmd, sim.sim.vehicle, "Vehicle name (topic namespace)");
+  sim_cmd->add_flag("--quiet", sim.quiet, "Children's output to log files in the run folder");
+  sim_cmd->add_flag("--json", sim.json, "Events as JSON lines (implies --quiet)");
+  sim_cmd->footer(kExitCodeHelp);
+
+  CommandArgs takeoff, land, hold;
+  auto add_command = [&](const char* name, const char* help, CommandArgs& args) {
+    CLI::App* c = app.add_subcommand(name, help);
+    add_vehicle(c, args.vehicle, "Vehicle name");
+    c->add_option("--timeout", args.timeout_s, "Seconds to wait for the vehicle and its acknowledgement")
+        ->capture_default_str();
+    c->add_flag("--wait", args.wait_done, "Wait until done (not only accepted)");
+    c->add_flag("--json", args.json, "Result as one JSON object");
+    c->footer(kExitCodeHelp);
+    return c;
+  };
+  CLI::App* takeoff_cmd = add_command("takeoff", "Take off with the autopilot's task", takeoff);
+  takeoff_cmd->add_option("--height", takeoff.height_m, "Height above ground to reach, m (default: the daemon's)");
+  CLI::App* land_cmd = add_command("land", "Land with the autopilot's task", land);
+  CLI::App* hold_cmd = add_command("hold", "Hover at the current position", hold);
+
+  DemoArgs demo;
+  CLI::App* demo_cmd = app.add_subcommand("demo", "Take off, hold and land a simulated vehicle; print a summary");
+  demo_cmd->add_option("--scenario", demo.demo.sim.scenario, "Scenario file for kestrel-sim")->check(CLI::ExistingFile);
+  demo_cmd->add_option("--seed", demo.seed, "Random seed of the simulation");
+  demo_cmd->add_flag("--lockstep", demo.demo.sim.lockstep, "Run the simulator in lockstep with kestreld");
+  add_vehicle(demo_cmd, demo.demo.sim.vehicle, "Vehicle name");
+  demo_cmd->add_flag("--attach", demo.demo.attach, "Fly a vehicle that is already running (start nothing)");
+  demo_cmd->add_option("--height", demo.demo.takeoff_height_m, "Take-off height, m")->capture_default_str();
+  demo_cmd->add_option("--hold", demo.demo.hold_s, "Seconds to hold in the air")->capture_default_str();
+  demo_cmd->add_option("--ready-timeout", demo.demo.ready_timeout_s, "Seconds to wait for link and authority")
+      ->capture_default_str();
+  demo_cmd->add_option("--step-timeout", demo.demo.step_timeout_s, "Seconds allowed for take-off and for landing")
+      ->capture_default_str();
+  demo_cmd->add_flag("--keep-logs", demo.keep_logs, "Keep the children's logs after a successful run");
+  demo_cmd->add_flag("--json", demo.json, "Summary as one JSON object (no progress lines)");
+  demo_cmd->footer(kExitCodeHelp);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+
+  install_interrupt_handlers();
+  try {
+    if (status_cmd->parsed()) return cmd_status(status);
+    if (sim_cmd->parsed()) return cmd_sim(sim);
+    if (takeoff_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF, takeoff);
+    if (land_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_LAND, land);
+    if (hold_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD, hold);
+    if (demo_cmd->parsed()) return cmd_demo(demo);
+  } catch (const std::invalid_argument& e) {
+    return usage_error(e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kestrel: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitUsage;
+}

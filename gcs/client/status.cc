@@ -1,0 +1,186 @@
+#include "gcs/client/status.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "common/dds/names.h"
+#include "common/msgs/topics.h"
+#include "gcs/client/names.h"
+
+namespace kestrel::gcs {
+namespace {
+constexpr std::int64_t kPollSliceNs = 20'000'000;
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+}  // namespace
+
+struct StatusMonitor::Subscription {
+  Subscription(const dds::Participant& p, const std::string& vehicle)
+      : status(p, dds::topic_name(vehicle, msgs::topics::kStatus), msgs::QosProfile::kLatched),
+        link(p, dds::topic_name(vehicle, msgs::topics::kLink), msgs::QosProfile::kLatched) {}
+  dds::Reader<msgs::VehicleStatus> status;
+  dds::Reader<msgs::LinkHealth> link;
+};
+
+StatusMonitor::StatusMonitor(const dds::Participant& participant, std::string only_vehicle)
+    : participant_(participant), only_vehicle_(std::move(only_vehicle)) {
+  if (!only_vehicle_.empty()) {
+    if (auto e = dds::vehicle_name_error(only_vehicle_)) throw std::invalid_argument(*e);
+    subscribe(only_vehicle_);
+  } else {
+    watcher_ = std::make_unique<dds::PublicationWatcher>(participant_);
+  }
+}
+
+StatusMonitor::~StatusMonitor() = default;
+
+void StatusMonitor::subscribe(const std::string& vehicle) {
+  if (subs_.count(vehicle)) return;
+  subs_[vehicle] = std::make_unique<Subscription>(participant_, vehicle);
+  views_[vehicle].vehicle = vehicle;
+}
+
+std::vector<std::string> StatusMonitor::poll(std::int64_t timeout_ns) {
+  const std::int64_t slice = std::clamp<std::int64_t>(timeout_ns, 0, kPollSliceNs);
+  if (watcher_) {
+    for (const dds::Publication& pub : watcher_->poll(slice)) {
+      if (!pub.alive || pub.type_name != "kestrel_msgs::msg::dds_::VehicleStatus_") continue;
+      if (auto parsed = dds::parse_topic_name(pub.topic_name); parsed && parsed->suffix == msgs::topics::kStatus) {
+        subscribe(parsed->vehicle);
+      }
+    }
+  } else {
+    // Nothing to discover: wait on the named vehicle's status reader.
+    subs_.begin()->second->status.wait_for_data(slice);
+  }
+  std::vector<std::string> changed;
+  for (auto& [vehicle, sub] : subs_) {
+    VehicleView& view = views_[vehicle];
+    bool any = false;
+    while (auto s = sub->status.take()) {
+      view.status = std::move(*s);
+      ++view.status_count;
+      any = true;
+    }
+    while (auto l = sub->link.take()) {
+      view.link = std::move(*l);
+      ++view.link_count;
+      any = true;
+    }
+    if (any) changed.push_back(vehicle);
+  }
+  return changed;
+}
+
+bool StatusMonitor::complete() const {
+  if (views_.empty()) return false;
+  for (const auto& [vehicle, view] : views_) {
+    if (!view.status) return false;
+    if (!view.link && subs_.at(vehicle)->link.matched_writers() > 0) return false;
+  }
+  return true;
+}
+
+nlohmann::json to_json(const msgs::VehicleStatus& s) {
+  return nlohmann::json{
+      {"vehicle", dds::str(s.vehicle)},
+      {"stamp_ns", dds::from_ros_time(s.header.stamp)},
+      {"link_state", link_state_name(s.link_state)},
+      {"authority", authority_state_name(s.authority_state)},
+      {"driver_state", dds::str(s.driver_state)},
+      {"flight_status", flight_status_name(s.flight_status)},
+      {"flight_status_code", s.flight_status},
+      {"battery_pct", number_or_null(s.battery_pct)},
+      {"control_device", control_device_name(s.control_device)},
+      {"control_mode", s.control_mode},
+      {"mode_switch", mode_switch_name(s.mode_switch)},
+      {"broadcast_rate_hz", number_or_null(s.broadcast_rate_hz)},
+      {"setpoint_rate_hz", number_or_null(s.setpoint_rate_hz)},
+      {"estimator_state", dds::str(s.estimator_state)},
+      {"controller_state", dds::str(s.controller_state)},
+      {"firmware_version", dds::str(s.firmware_version)},
+      {"last_error", dds::str(s.last_error)},
+      {"uptime_s", static_cast<double>(s.uptime_ns) * 1e-9},
+  };
+}
+
+nlohmann::json to_json(const msgs::LinkHealth& l) {
+  return nlohmann::json{
+      {"port", dds::str(l.port)},
+      {"broadcast_rate_hz", number_or_null(l.broadcast_rate_hz)},
+      {"setpoint_rate_hz", number_or_null(l.setpoint_rate_hz)},
+      {"frames_ok", l.frames_ok},
+      {"frames_sent", l.frames_sent},
+      {"crc16_errors", l.crc16_errors},
+      {"crc32_errors", l.crc32_errors},
+      {"bytes_discarded", l.bytes_discarded},
+      {"sequence_gaps", l.sequence_gaps},
+      {"retransmissions", l.retransmissions},
+      {"ack_timeouts", l.ack_timeouts},
+      {"last_frame_age_s", l.last_frame_age_ns < 0 ? nlohmann::json(nullptr)
+                                                   : nlohmann::json(static_cast<double>(l.last_frame_age_ns) * 1e-9)},
+  };
+}
+
+nlohmann::json to_json(const VehicleView& view) {
+  nlohmann::json j = view.status ? to_json(**view.status) : nlohmann::json{{"vehicle", view.vehicle}};
+  j["vehicle"] = view.vehicle;  // the topic's namespace is authoritative
+  j["link"] = view.link ? to_json(**view.link) : nlohmann::json(nullptr);
+  return j;
+}
+
+std::string format_table(const std::map<std::string, VehicleView>& views) {
+  std::string out;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-20s %-16s %6s %-8s %-4s %8s %8s %-12s %-14s %9s\n", "VEHICLE",
+                "LINK", "AUTHORITY", "DRIVER", "FLIGHT", "BATT%", "CONTROL", "MODE", "BCAST_HZ", "SETPT_HZ",
+                "ESTIMATOR", "CONTROLLER", "UPTIME_S");
+  out += line;
+  for (const auto& [name, view] : views) {
+    if (!view.status) {
+      std::snprintf(line, sizeof line, "%-12s (no status received)\n", name.c_str());
+      out += line;
+      continue;
+    }
+    const msgs::VehicleStatus& s = **view.status;
+    char batt[16];
+    if (std::isfinite(s.battery_pct)) {
+      std::snprintf(batt, sizeof batt, "%.0f", static_cast<double>(s.battery_pct));
+    } else {
+      std::snprintf(batt, sizeof batt, "-");
+    }
+    std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-20s %-16s %6s %-8s %-4s %8.1f %8.1f %-12s %-14s %9.1f\n",
+                  name.c_str(), link_state_name(s.link_state).c_str(), authority_state_name(s.authority_state).c_str(),
+                  std::string(dds::str(s.driver_state)).c_str(), flight_status_name(s.flight_status).c_str(), batt,
+                  control_device_name(s.control_device).c_str(), mode_switch_name(s.mode_switch).c_str(),
+                  static_cast<double>(s.broadcast_rate_hz), static_cast<double>(s.setpoint_rate_hz),
+                  std::string(dds::str(s.estimator_state)).c_str(), std::string(dds::str(s.controller_state)).c_str(),
+                  static_cast<double>(s.uptime_ns) * 1e-9);
+    out += line;
+    if (view.link) {
+      const msgs::LinkHealth& l = **view.link;
+      char age[32];
+      if (l.last_frame_age_ns >= 0) {
+        std::snprintf(age, sizeof age, "%.0f ms", static_cast<double>(l.last_frame_age_ns) * 1e-6);
+      } else {
+        std::snprintf(age, sizeof age, "never");
+      }
+      std::snprintf(line, sizeof line,
+                    "  link %s: frames ok %llu, sent %llu, crc16 err %llu, crc32 err %llu, discarded %llu B, "
+                    "gaps %llu, retx %llu, ack timeouts %llu, last frame %s\n",
+                    std::string(dds::str(l.port)).c_str(), static_cast<unsigned long long>(l.frames_ok),
+                    static_cast<unsigned long long>(l.frames_sent), static_cast<unsigned long long>(l.crc16_errors),
+                    static_cast<unsigned long long>(l.crc32_errors), static_cast<unsigned long long>(l.bytes_discarded),
+                    static_cast<unsigned long long>(l.sequence_gaps), static_cast<unsigned long long>(l.retransmissions),
+                    static_cast<unsigned long long>(l.ack_timeouts), age);
+      out += line;
+    }
+    if (!dds::str(s.last_error).empty()) {
+      out += "  last error: " + std::string(dds::str(s.last_error)) + "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace kestrel::gcs
