@@ -104,7 +104,7 @@ SerialPort SerialPort::open(const SerialOptions& options) {
                                " (termios2/BOTHER): " + errno_text(err));
     }
   }
-  ::tcflush(fd, TCIOFLUSH);  // drop whatever was buffered before we configured the line
+  if (options.flush_on_open) ::tcflush(fd, TCIOFLUSH);  // drop what was buffered before the open
   return port;
 }
 

@@ -24,6 +24,9 @@ struct SerialOptions {
   std::string path;                  // device path, e.g. "/dev/ttyUSB0" or "/dev/pts/3"
   int baud = 921600;                 // [bit/s]; standard rates via B*, others via termios2/BOTHER
   bool exclusive = true;             // TIOCEXCL: further opens fail (except for root)
+  // Discard bytes the kernel buffered before the open (stale data of a previous session). Off
+  // for the lockstep simulator, whose byte accounting counts every byte it wrote.
+  bool flush_on_open = true;
   size_t tx_queue_limit_bytes = 8192;  // bytes kept for later when the tty is full
   int64_t write_poll_timeout_ns = 1'000'000;  // longest wait for the tty in one write_all() [ns]
 

@@ -12,3 +12,8 @@ if(TARGET kestrel_n1_driver AND TARGET kestrel_serial AND TARGET kestrel_n1_emul
     SOURCES n1_driver_emulator_test.cc
     DEPS kestrel_n1_driver kestrel_serial kestrel_n1_emulator kestrel_time util)
 endif()
+if(TARGET kestrel_n1_link AND TARGET kestrel_n1_emulator)
+  kestrel_test(daemon_n1_link_test
+    SOURCES n1_link_test.cc
+    DEPS kestrel_n1_link kestrel_n1_emulator kestrel_time Threads::Threads util)
+endif()
