@@ -34,6 +34,39 @@ ZSTD_DCtx* thread_dctx() {
   return ctx.get();
 }
 
+// Walks the zstd frames of `stored` and compares the content sizes their headers state (when all
+// do) with `declared`. Returns a reason on mismatch or on a malformed stream.
+std::optional<std::string> check_zstd_frames(std::span<const uint8_t> stored, uint64_t declared) {
+  uint64_t total = 0;
+  bool all_known = true;
+  size_t p = 0;
+  while (p < stored.size()) {
+    const uint8_t* frame = stored.data() + p;
+    const size_t left = stored.size() - p;
+    const unsigned long long content = ZSTD_getFrameContentSize(frame, left);
+    if (content == ZSTD_CONTENTSIZE_ERROR) {
+      return "the records are not a valid zstd stream (bad frame header at byte " + u64s(p) + ")";
+    }
+    if (content == ZSTD_CONTENTSIZE_UNKNOWN) {
+      all_known = false;
+    } else {
+      total += content;
+      if (total > declared) {
+        return "zstd frames hold more than the uncompressed_size " + u64s(declared) + " bytes";
+      }
+    }
+    const size_t frame_bytes = ZSTD_findFrameCompressedSize(frame, left);
+    if (ZSTD_isError(frame_bytes) || frame_bytes == 0) {
+      return "the records are not a valid zstd stream (truncated frame at byte " + u64s(p) + ")";
+    }
+    p += frame_bytes;
+  }
+  if (all_known && total != declared) {
+    return "zstd frames hold " + u64s(total) + " bytes but uncompressed_size says " + u64s(declared);
+  }
+  return std::nullopt;
+}
+
 // Decompresses and checks a chunk's records into `out` (or points `records` at `stored` when it is
 // not compressed). Returns a reason on failure. Output never exceeds the declared, bounded size.
 std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
@@ -52,6 +85,8 @@ std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
     }
     records = stored;
   } else if (h.compression == "zstd") {
+    // The frame headers state their content sizes: check them before allocating anything.
+    if (auto err = check_zstd_frames(stored, h.uncompressed_size)) return err;
     out.resize(static_cast<size_t>(h.uncompressed_size));
     if (h.uncompressed_size == 0 && stored.empty()) {
       records = {};

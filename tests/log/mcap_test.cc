@@ -1,5 +1,6 @@
 // Round trips, chunking rules, CRC checks, profile checks and error reports of kestrel_log.
 #include <gtest/gtest.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <map>
@@ -434,6 +435,47 @@ TEST(McapValidation, AbsurdLengthsAreRejectedWithoutAllocating) {
   EXPECT_NE(err->detail.find("zstd"), std::string::npos) << err->message();
 }
 
+// A zstd frame that does not state its content size: only the bounded decompression itself can
+// notice a wrong uncompressed_size.
+TEST(McapValidation, DecompressionNeverWritesPastTheDeclaredSize) {
+  std::vector<uint8_t> records;
+  const std::vector<uint8_t> payload(5000, 0x11);
+  mcap::append_message_record(records, 1, 0, 10, 10, payload);
+  ZSTD_CCtx* cctx = ZSTD_createCCtx();
+  ASSERT_NE(cctx, nullptr);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_contentSizeFlag, 0);
+  std::vector<uint8_t> z(ZSTD_compressBound(records.size()));
+  const size_t zn = ZSTD_compress2(cctx, z.data(), z.size(), records.data(), records.size());
+  ZSTD_freeCCtx(cctx);
+  ASSERT_FALSE(ZSTD_isError(zn));
+  z.resize(zn);
+  ASSERT_EQ(ZSTD_getFrameContentSize(z.data(), z.size()), ZSTD_CONTENTSIZE_UNKNOWN);
+
+  auto file_with = [&](uint64_t declared) {
+    std::vector<uint8_t> bytes(mcap::kMagic.begin(), mcap::kMagic.end());
+    mcap::append_record(bytes, mcap::Header{"", "hand-made"});
+    mcap::append_record(bytes, mcap::Channel{1, 0, "/x", "", {}});
+    mcap::ChunkHeader h;
+    h.message_start_time_ns = h.message_end_time_ns = 10;
+    h.uncompressed_size = declared;
+    h.uncompressed_crc = crc32(records);
+    h.compression = "zstd";
+    mcap::append_chunk_record(bytes, h, z);
+    return bytes;
+  };
+  auto err = stream_error(file_with(records.size() - 100));
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->detail.find("zstd decompression failed"), std::string::npos) << err->message();
+  err = stream_error(file_with(records.size() + 100));
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->detail.find("decompressed to " + std::to_string(records.size())), std::string::npos)
+      << err->message();
+  // The right size reads, up to the missing Footer.
+  err = stream_error(file_with(records.size()));
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->detail.find("without a Footer"), std::string::npos) << err->message();
+}
+
 TEST(McapValidation, NotAnMcapFileAndTruncationAreNamed) {
   const std::vector<uint8_t> junk = {'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l', 'd', '!'};
   auto err = stream_error(junk);
@@ -462,6 +504,37 @@ TEST(McapValidation, MessageOnAnUndefinedChannelIsAnError) {
   ASSERT_TRUE(err.has_value());
   EXPECT_EQ(err->offset, 8u + 9u + 4u + 4u + 9u);
   EXPECT_NE(err->detail.find("channel 7"), std::string::npos) << err->message();
+}
+
+TEST(Recover, ADamagedChunkInTheMiddleIsSkippedAndTheRestKept) {
+  test::TempDir dir;
+  McapWriterOptions options;
+  options.chunk_duration_ns = 500'000'000;
+  const auto expected = test::write_sample_log(dir / "in.mcap", options, 2'000'000'000);
+  Layout l = sample(Compression::kZstd);  // the same file (same seed, options, duration)
+  const auto& bad = l.chunks.at(1);
+  l.bytes[bad.chunk_start_offset + bad.chunk_length - 10] ^= 0x40;
+  test::write_file(dir / "damaged.mcap", l.bytes);
+
+  const RecoverReport rep = recover(dir / "damaged.mcap", dir / "out.mcap");
+  EXPECT_EQ(rep.damaged_chunks, 1u) << rep.summary();
+  ASSERT_EQ(rep.skipped.size(), 1u);
+  EXPECT_EQ(rep.skipped[0].offset, bad.chunk_start_offset);
+  EXPECT_EQ(rep.chunks, l.chunks.size() - 1);
+  EXPECT_TRUE(rep.stop_error.has_value());  // the data section CRC no longer matches at DataEnd
+  std::vector<ExpectedMessage> want;
+  for (const auto& m : expected) {
+    if (m.log_time_ns < bad.message_start_time_ns || m.log_time_ns > bad.message_end_time_ns) {
+      want.push_back(m);
+    }
+  }
+  EXPECT_EQ(rep.messages, want.size());
+  FileSource src(dir / "out.mcap");
+  std::optional<FormatError> err;
+  bool complete = false;
+  EXPECT_TRUE(test::same_messages(test::stream_messages(src, &err, &complete), want));
+  EXPECT_FALSE(err.has_value()) << err->message();
+  EXPECT_TRUE(complete);
 }
 
 TEST(Recover, ACompleteFileIsCopiedWithEveryMessage) {
