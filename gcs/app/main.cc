@@ -242,6 +242,7 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--seed", sim.seed, "Random seed of the simulation");
   sim_cmd->add_flag("--lockstep", sim.sim.lockstep, "Simulated time advances only as fast as kestreld consumes it");
   add_vehicle(sim_cmd, sim.sim.vehicle, "Vehicle name (topic namespace)");
+  sim_cmd->add_option("--bin-dir", sim.sim.bin_dir, "Folder of kestrel-sim and kestreld (default: beside kestrel)");
   sim_cmd->add_flag("--quiet", sim.quiet, "Children's output to log files in the run folder");
   sim_cmd->add_flag("--json", sim.json, "Events as JSON lines (implies --quiet)");
   sim_cmd->footer(kExitCodeHelp);
@@ -268,6 +269,8 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--seed", demo.seed, "Random seed of the simulation");
   demo_cmd->add_flag("--lockstep", demo.demo.sim.lockstep, "Run the simulator in lockstep with kestreld");
   add_vehicle(demo_cmd, demo.demo.sim.vehicle, "Vehicle name");
+  demo_cmd->add_option("--bin-dir", demo.demo.sim.bin_dir,
+                       "Folder of kestrel-sim and kestreld (default: beside kestrel)");
   demo_cmd->add_flag("--attach", demo.demo.attach, "Fly a vehicle that is already running (start nothing)");
   demo_cmd->add_option("--height", demo.demo.takeoff_height_m, "Take-off height, m")->capture_default_str();
   demo_cmd->add_option("--hold", demo.demo.hold_s, "Seconds to hold in the air")->capture_default_str();
