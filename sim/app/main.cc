@@ -1,0 +1,234 @@
+// kestrel-sim: the simulated Matrice 100 and its N1 autopilot on a pseudo-terminal.
+//
+// Composes SimVehicle (physics and N1 flight controller, 400 Hz), N1Emulator (the serial
+// protocol), PtyLink (the "UART"), an optional ControlServer (the simulator's own commands) and
+// either the wall clock (real time x R) or the lockstep channel (common/time/lockstep.h).
+#include <signal.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "common/time/clock.h"
+#include "common/time/lockstep.h"
+#include "sim/app/control_commands.h"
+#include "sim/app/control_server.h"
+#include "sim/app/pty_link.h"
+#include "sim/n1_emulator/n1_emulator.h"
+#include "sim/vehicle/scenario.h"
+#include "sim/vehicle/vehicle.h"
+
+namespace {
+
+using namespace kestrel;
+using kestrel::time::LockstepServer;
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+constexpr int kControlServiceTicks = 4;           // service the control socket at 100 Hz
+constexpr int64_t kWaitSliceNs = 200 * time::kNsPerMs;  // lockstep waits in slices (signals, control)
+constexpr int kLockstepReadTimeoutMs = 2000;      // consumer's reported bytes must arrive by then
+constexpr int kLockstepWriteTimeoutMs = 2000;
+constexpr int64_t kRtfWindowNs = time::kNsPerS;
+
+struct Options {
+  std::string scenario;
+  std::optional<uint64_t> seed;
+  std::string pty_link;
+  std::string lockstep;
+  std::string vehicle = "m100";
+  double duration_s = 0.0;
+  double realtime_factor = 1.0;
+  std::string control;
+  bool json = false;
+};
+
+void install_signals() {
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+int run(const Options& opt) {
+  sim::Scenario scenario = opt.scenario.empty() ? sim::Scenario{} : sim::load_scenario(opt.scenario);
+  if (opt.seed) scenario.seed = *opt.seed;
+  const bool lockstep = !opt.lockstep.empty();
+  // Simulated time starts at the wall time of the start (whole ms), so stamps look like the
+  // vehicle's; the physics does not depend on it.
+  const int64_t start_ns = time::WallClock().now_ns() / time::kNsPerMs * time::kNsPerMs;
+
+  sim::SimVehicle vehicle(scenario, start_ns);
+  sim::N1Emulator emulator(vehicle, sim::N1EmulatorOptions{});
+  const std::string link = opt.pty_link.empty() ? "/tmp/kestrel-" + opt.vehicle + "-n1" : opt.pty_link;
+  sim::PtyLink pty(link);
+  std::unique_ptr<sim::ControlServer> control;
+  if (!opt.control.empty()) control = std::make_unique<sim::ControlServer>(opt.control);
+  std::unique_ptr<LockstepServer> server;
+  if (lockstep) server = std::make_unique<LockstepServer>(opt.lockstep, start_ns);
+
+  sim::SimRunInfo info;
+  info.vehicle = opt.vehicle;
+  info.pty_path = pty.slave_path();
+  info.link_path = link;
+  info.clock = lockstep ? "lockstep" : "realtime";
+  info.lockstep_path = opt.lockstep;
+  auto handler = [&](const std::string& line) {
+    return sim::handle_control_command(line, vehicle, &emulator, info);
+  };
+  auto service_control = [&] {
+    if (control) control->service(handler);
+  };
+
+  const std::string mode = lockstep ? "lockstep on " + opt.lockstep
+                                    : "real time x" + std::to_string(opt.realtime_factor);
+  if (opt.json) {
+    std::cout << nlohmann::json{{"event", "started"}, {"vehicle", opt.vehicle}, {"pty", pty.slave_path()},
+                                {"pty_link", link}, {"clock", info.clock}, {"lockstep", opt.lockstep},
+                                {"realtime_factor", opt.realtime_factor}, {"control", opt.control},
+                                {"scenario", scenario.name}, {"seed", scenario.seed}}
+                     .dump()
+              << std::endl;
+  } else {
+    std::cout << "kestrel-sim: vehicle " << opt.vehicle << ", N1 on " << link << " -> "
+              << pty.slave_path() << " (921600 8N1), " << mode << ", scenario " << scenario.name
+              << ", seed " << scenario.seed
+              << (opt.control.empty() ? "" : ", control socket " + opt.control) << std::endl;
+  }
+
+  auto wait_for_consumer_attach = [&]() -> bool {
+    std::cerr << "kestrel-sim: waiting for a lockstep consumer on " << opt.lockstep
+              << " (start kestreld with --lockstep " << opt.lockstep << ")" << std::endl;
+    while (!g_stop && !info.stop_requested) {
+      if (server->wait_for_attach(kWaitSliceNs)) {
+        std::cerr << "kestrel-sim: consumer attached" << std::endl;
+        return true;
+      }
+      service_control();
+    }
+    return false;
+  };
+  if (lockstep && !wait_for_consumer_attach()) return 0;
+
+  uint64_t tx[time::LockstepBlock::kStreams] = {};
+  uint64_t rx_total = 0;
+  uint64_t dropped_tx = 0;
+  std::string rx;
+  const int64_t wall0 = time::monotonic_ns();
+  int64_t rtf_wall0 = wall0, rtf_sim0 = vehicle.now_ns();
+  const int64_t end_ns = opt.duration_s > 0.0 ? start_ns + time::from_s(opt.duration_s) : INT64_MAX;
+
+  while (!g_stop && !info.stop_requested && vehicle.now_ns() < end_ns) {
+    vehicle.step();
+    const int64_t t = vehicle.now_ns();
+    const std::vector<uint8_t> out = emulator.tick(t);
+    if (!out.empty()) {
+      const size_t n = lockstep ? pty.write_all(out, kLockstepWriteTimeoutMs) : pty.write_some(out);
+      tx[static_cast<int>(time::LockstepStream::kN1Serial)] += n;
+      dropped_tx += out.size() - n;
+    }
+    rx.clear();
+    if (lockstep) {
+      server->publish(t, tx);
+      while (true) {
+        const auto r = server->wait_for_consumer(t, kWaitSliceNs);
+        if (r == LockstepServer::WaitResult::kDone) break;
+        if (g_stop || info.stop_requested) break;
+        if (r == LockstepServer::WaitResult::kNoConsumer) {
+          std::cerr << "kestrel-sim: the lockstep consumer went away" << std::endl;
+          if (!wait_for_consumer_attach()) break;
+        }
+        service_control();
+      }
+      const uint64_t expected = server->consumer_tx_bytes(time::LockstepStream::kN1Serial);
+      const int64_t read_deadline = time::monotonic_ns() + kLockstepReadTimeoutMs * time::kNsPerMs;
+      rx_total += pty.read_available(rx);
+      while (rx_total < expected && time::monotonic_ns() < read_deadline && !g_stop) {
+        pty.wait_readable(10);
+        rx_total += pty.read_available(rx);
+      }
+      if (rx_total < expected) {
+        std::cerr << "kestrel-sim: " << expected - rx_total
+                  << " bytes reported by the consumer did not arrive; going on" << std::endl;
+        rx_total = expected;
+      }
+    } else if (opt.realtime_factor > 0.0) {
+      const int64_t due = wall0 + static_cast<int64_t>(static_cast<double>(t - start_ns) /
+                                                       opt.realtime_factor);
+      const int64_t left_ns = due - time::monotonic_ns();
+      if (left_ns > 0) {
+        timespec ts{static_cast<time_t>(left_ns / time::kNsPerS), static_cast<long>(left_ns % time::kNsPerS)};
+        nanosleep(&ts, nullptr);
+      }
+      rx_total += pty.read_available(rx);
+    } else {
+      rx_total += pty.read_available(rx);
+    }
+    if (!rx.empty()) {
+      emulator.feed(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(rx.data()), rx.size()), t);
+    }
+    if (vehicle.tick() % kControlServiceTicks == 0) {
+      const int64_t wall = time::monotonic_ns();
+      if (wall - rtf_wall0 >= kRtfWindowNs) {
+        info.real_time_factor = static_cast<double>(t - rtf_sim0) / static_cast<double>(wall - rtf_wall0);
+        rtf_wall0 = wall;
+        rtf_sim0 = t;
+      }
+      service_control();
+    }
+  }
+  if (server) server->stop();
+  const double sim_s = time::to_s(vehicle.now_ns() - start_ns);
+  const double wall_s = time::to_s(time::monotonic_ns() - wall0);
+  if (opt.json) {
+    std::cout << nlohmann::json{{"event", "stopped"}, {"sim_time_s", sim_s}, {"wall_time_s", wall_s},
+                                {"real_time_factor", wall_s > 0 ? sim_s / wall_s : 0.0},
+                                {"rx_bytes", rx_total}, {"tx_bytes", tx[0]}, {"tx_dropped", dropped_tx}}
+                     .dump()
+              << std::endl;
+  } else {
+    std::cout << "kestrel-sim: stopped after " << sim_s << " s simulated in " << wall_s
+              << " s (real-time factor " << (wall_s > 0 ? sim_s / wall_s : 0.0) << "), " << rx_total
+              << " bytes in, " << tx[0] << " out, " << dropped_tx << " dropped" << std::endl;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  CLI::App app{"kestrel-sim: the simulated Matrice 100 with its N1 autopilot on a pseudo-terminal"};
+  app.add_option("--scenario", opt.scenario, "Scenario file (YAML, see sim/scenarios/README.md)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--seed", opt.seed, "Seed (overrides the scenario's)");
+  app.add_option("--pty-link", opt.pty_link, "Symlink to the pty slave (default /tmp/kestrel-<vehicle>-n1)");
+  app.add_option("--lockstep", opt.lockstep, "Run in lockstep with a consumer on this shared file");
+  app.add_option("--vehicle", opt.vehicle, "Vehicle name")->default_str("m100");
+  app.add_option("--duration", opt.duration_s, "Stop after this many simulated seconds (0: never)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--realtime-factor", opt.realtime_factor,
+                 "Simulated seconds per wall second in real-time mode (0: as fast as possible)")
+      ->check(CLI::NonNegativeNumber)
+      ->default_str("1");
+  app.add_option("--control", opt.control, "UNIX socket for the simulator's commands (status, mode, wind, rc)");
+  app.add_flag("--json", opt.json, "Print the start and stop lines as JSON");
+  CLI11_PARSE(app, argc, argv);
+  install_signals();
+  try {
+    return run(opt);
+  } catch (const std::exception& e) {
+    std::cerr << "kestrel-sim: " << e.what() << std::endl;
+    return 1;
+  }
+}

@@ -1,0 +1,566 @@
+#include "sim/vehicle/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cinttypes>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <vector>
+
+namespace kestrel::sim {
+namespace {
+
+// Every scenario key, its type and its valid range is listed once, in the visit_* functions below.
+// Three visitors walk them: the YAML loader (with file/line errors), the range validator of
+// programmatically built scenarios, and the YAML writer of the effective configuration.
+
+template <class S, class V>
+void visit_vehicle(S& p, V& v) {
+  v.number("mass_kg", p.mass_kg, 0.3, 30.0);
+  v.number("gravity_mps2", p.gravity_mps2, 9.0, 10.5);
+  v.number("max_thrust_N", p.max_thrust_N, 5.0, 500.0);
+  v.number("thrust_time_constant_s", p.thrust_time_constant_s, 0.001, 1.0);
+  v.section("thrust_map", [&](V& s) {
+    s.number("offset_pct", p.thrust_map_offset_pct, -50.0, 50.0);
+    s.number("slope_pct_per_N", p.thrust_map_slope_pct_per_N, 0.01, 20.0);
+  });
+  v.section("drag", [&](V& s) {
+    s.number("linear_per_thrust_spm", p.drag_linear_per_thrust_spm, 0.0, 1.0);
+    s.vec3("quadratic_Ns2pm2", p.drag_quadratic_Ns2pm2, 0.0, 5.0);
+  });
+  v.section("attitude", [&](V& s) {
+    s.number("natural_frequency_radps", p.attitude_natural_frequency_radps, 0.5, 100.0);
+    s.number("damping", p.attitude_damping, 0.05, 5.0);
+    s.number("gain", p.attitude_gain, 0.5, 1.5);
+  });
+  v.section("yaw_rate", [&](V& s) {
+    s.number("time_constant_s", p.yaw_rate_time_constant_s, 0.005, 5.0);
+    s.number("gain", p.yaw_rate_gain, 0.5, 1.5);
+  });
+  v.number("ground_friction", p.ground_friction, 0.0, 3.0);
+}
+
+template <class S, class V>
+void visit_battery(S& p, V& v) {
+  v.number("capacity_mAh", p.capacity_mAh, 100.0, 100000.0);
+  v.integer("cells", p.cells, 1, 24);
+  v.number("cell_full_V", p.cell_full_V, 2.0, 5.0);
+  v.number("cell_empty_V", p.cell_empty_V, 2.0, 5.0);
+  v.number("internal_resistance_ohm", p.internal_resistance_ohm, 0.0, 1.0);
+  v.number("avionics_power_W", p.avionics_power_W, 0.0, 500.0);
+  v.number("rotor_disk_area_m2", p.rotor_disk_area_m2, 0.01, 10.0);
+  v.number("air_density_kgpm3", p.air_density_kgpm3, 0.5, 1.5);
+  v.number("propulsion_efficiency", p.propulsion_efficiency, 0.05, 1.0);
+  v.number("initial_pct", p.initial_pct, 0.0, 100.0);
+}
+
+template <class S, class V>
+void visit_quirks(S& p, V& v) {
+  v.section("auto_trim", [&](V& s) {
+    s.boolean("enabled", p.auto_trim_enabled);
+    s.vec2("cog_offset_b_m", p.cog_offset_b_m, -0.2, 0.2);
+    s.number("tilt_per_cog_offset_deg_per_m", p.trim_tilt_per_cog_offset_deg_per_m, 0.0, 1000.0);
+  });
+  v.section("dead_zone", [&](V& s) {
+    s.boolean("enabled", p.dead_zone_enabled);
+    s.number("roll_pitch_deg", p.dead_zone_roll_pitch_deg, 0.0, 10.0);
+    s.number("yaw_rate_degps", p.dead_zone_yaw_rate_degps, 0.0, 50.0);
+    s.number("thrust_pct", p.dead_zone_thrust_pct, 0.0, 20.0);
+    s.number("velocity_mps", p.dead_zone_velocity_mps, 0.0, 2.0);
+    s.number("stick", p.dead_zone_stick, 0.0, 0.5);
+  });
+}
+
+template <class S, class V>
+void visit_fan(S& p, V& v) {
+  v.vec3("position_w_m", p.position_w_m, -1000.0, 1000.0);
+  v.vec3("direction_w", p.direction_w, -1.0, 1.0);
+  v.number("speed_at_reference_mps", p.speed_at_reference_mps, 0.0, 40.0);
+  v.number("reference_distance_m", p.reference_distance_m, 0.1, 100.0);
+  v.number("outlet_radius_m", p.outlet_radius_m, 0.05, 10.0);
+  v.number("spread_rate", p.spread_rate, 0.0, 1.0);
+}
+
+// The wind section minus its preset key (handled by the loader: a preset fills these first).
+template <class S, class V>
+void visit_wind_fields(S& p, V& v) {
+  v.vec3("mean_w_mps", p.mean_w_mps, -40.0, 40.0);
+  v.vec3("gust_std_mps", p.gust_std_mps, 0.0, 20.0);
+  v.number("gust_time_constant_s", p.gust_time_constant_s, 0.05, 600.0);
+  v.boolean("fan_enabled", p.fan_enabled);
+  v.section("fan", [&](V& s) { visit_fan(p.fan, s); });
+}
+
+template <class S, class V>
+void visit_sensors(S& p, V& v) {
+  v.section("n1", [&](V& s) {
+    s.number("accel_std_mps2", p.n1_accel_std_mps2, 0.0, 5.0);
+    s.number("gyro_std_radps", p.n1_gyro_std_radps, 0.0, 1.0);
+    s.number("velocity_std_mps", p.n1_velocity_std_mps, 0.0, 5.0);
+    s.number("attitude_std_rad", p.n1_attitude_std_rad, 0.0, 0.5);
+  });
+  v.section("zr300", [&](V& s) {
+    s.number("gyro_noise_density", p.zr300_gyro_noise_density, 0.0, 1.0);
+    s.number("gyro_bias_random_walk", p.zr300_gyro_bias_random_walk, 0.0, 1.0);
+    s.number("accel_noise_density", p.zr300_accel_noise_density, 0.0, 1.0);
+    s.number("accel_bias_random_walk", p.zr300_accel_bias_random_walk, 0.0, 1.0);
+  });
+}
+
+template <class S, class V>
+void visit_initial(S& p, V& v) {
+  v.vec3("position_w_m", p.position_w_m, -10000.0, 10000.0);
+  v.vec3("velocity_w_mps", p.velocity_w_mps, -20.0, 20.0);
+  v.number("yaw_deg", p.yaw_deg, -360.0, 360.0);
+}
+
+template <class S, class V>
+void visit_n1(S& p, V& v) {
+  v.mode("mode_switch", p.mode_switch);
+  v.number("setpoint_hold_s", p.setpoint_hold_s, 0.0, 10.0);
+  v.number("takeoff_height_m", p.takeoff_height_m, 0.3, 10.0);
+  v.number("takeoff_climb_mps", p.takeoff_climb_mps, 0.1, 4.0);
+  v.number("landing_descent_mps", p.landing_descent_mps, 0.1, 4.0);
+  v.number("landed_confirm_s", p.landed_confirm_s, 0.0, 10.0);
+  v.number("motor_off_delay_s", p.motor_off_delay_s, 0.0, 30.0);
+  v.number("finish_landing_s", p.finish_landing_s, 0.0, 30.0);
+  v.number("motor_start_throttle_pct", p.motor_start_throttle_pct, 10.0, 100.0);
+  v.section("velocity_loop", [&](V& s) {
+    s.number("gain_per_s", p.velocity_gain_per_s, 0.0, 20.0);
+    s.number("integral_gain_per_s2", p.velocity_integral_gain_per_s2, 0.0, 20.0);
+    s.number("vertical_gain_per_s", p.vertical_velocity_gain_per_s, 0.0, 20.0);
+    s.number("vertical_integral_gain_per_s2", p.vertical_integral_gain_per_s2, 0.0, 20.0);
+    s.number("height_gain_per_s", p.height_gain_per_s, 0.0, 20.0);
+    s.number("yaw_angle_gain_per_s", p.yaw_angle_gain_per_s, 0.0, 20.0);
+    s.number("max_tilt_deg", p.max_tilt_deg, 1.0, 30.0);
+  });
+  v.section("remote", [&](V& s) {
+    s.number("stick_max_velocity_mps", p.stick_max_velocity_mps, 0.1, 20.0);
+    s.number("stick_max_climb_mps", p.stick_max_climb_mps, 0.1, 4.0);
+  });
+  v.section("gps", [&](V& s) {
+    s.boolean("available", p.gps_available);
+    s.number("home_latitude_deg", p.home_latitude_deg, -90.0, 90.0);
+    s.number("home_longitude_deg", p.home_longitude_deg, -180.0, 180.0);
+    s.number("home_altitude_m", p.home_altitude_m, -500.0, 9000.0);
+  });
+}
+
+const std::set<std::string> kWindPresets = {"none", "calm", "fan", "outdoor", "custom"};
+
+std::string fmt_number(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  std::string s(buf);
+  // Keep a decimal point so that the value reads back as a number of the same kind.
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+// ---- Range validation of a built scenario ----
+class RangeCheck {
+ public:
+  explicit RangeCheck(std::string prefix) : prefix_(std::move(prefix)) {}
+  void number(const char* key, double x, double lo, double hi) const {
+    if (!(x >= lo && x <= hi)) fail(key, fmt_number(x), lo, hi);
+  }
+  void integer(const char* key, int64_t x, int64_t lo, int64_t hi) const {
+    if (x < lo || x > hi) fail(key, std::to_string(x), static_cast<double>(lo), static_cast<double>(hi));
+  }
+  void integer(const char* key, int x, int64_t lo, int64_t hi) const { integer(key, int64_t{x}, lo, hi); }
+  void integer(const char* key, uint64_t x, int64_t lo, int64_t hi) const {
+    integer(key, static_cast<int64_t>(x), lo, hi);
+  }
+  void vec3(const char* key, const Eigen::Vector3d& x, double lo, double hi) const {
+    for (int i = 0; i < 3; ++i) number(key, x[i], lo, hi);
+  }
+  void vec2(const char* key, const Eigen::Vector2d& x, double lo, double hi) const {
+    for (int i = 0; i < 2; ++i) number(key, x[i], lo, hi);
+  }
+  void boolean(const char*, bool) const {}
+  void mode(const char*, ModeSwitch) const {}
+  void text(const char*, const std::string&) const {}
+  template <class F>
+  void section(const char* key, F&& f) const {
+    RangeCheck sub(prefix_ + key + ".");
+    f(sub);
+  }
+
+ private:
+  [[noreturn]] void fail(const char* key, const std::string& value, double lo, double hi) const {
+    throw std::invalid_argument(prefix_ + key + " = " + value + " is out of range [" +
+                                fmt_number(lo) + ", " + fmt_number(hi) + "]");
+  }
+  std::string prefix_;
+};
+
+// ---- YAML writer ----
+class YamlWriter {
+ public:
+  YamlWriter(std::ostringstream& out, int indent) : out_(out), indent_(indent) {}
+  void number(const char* key, double x, double, double) { line(key) << fmt_number(x) << "\n"; }
+  template <class I>
+  void integer(const char* key, I x, int64_t, int64_t) { line(key) << x << "\n"; }
+  void vec3(const char* key, const Eigen::Vector3d& x, double, double) {
+    line(key) << "[" << fmt_number(x[0]) << ", " << fmt_number(x[1]) << ", " << fmt_number(x[2])
+              << "]\n";
+  }
+  void vec2(const char* key, const Eigen::Vector2d& x, double, double) {
+    line(key) << "[" << fmt_number(x[0]) << ", " << fmt_number(x[1]) << "]\n";
+  }
+  void boolean(const char* key, bool b) { line(key) << (b ? "true" : "false") << "\n"; }
+  void mode(const char* key, ModeSwitch m) { line(key) << to_string(m) << "\n"; }
+  void text(const char* key, const std::string& s) { line(key) << "\"" << s << "\"\n"; }
+  template <class F>
+  void section(const char* key, F&& f) {
+    out_ << std::string(static_cast<size_t>(indent_), ' ') << key << ":\n";
+    YamlWriter sub(out_, indent_ + 2);
+    f(sub);
+  }
+
+ private:
+  std::ostringstream& line(const char* key) {
+    out_ << std::string(static_cast<size_t>(indent_), ' ') << key << ": ";
+    return out_;
+  }
+  std::ostringstream& out_;
+  int indent_;
+};
+
+// ---- YAML loader ----
+int line_of(const YAML::Node& node) { return node.Mark().line >= 0 ? node.Mark().line + 1 : 0; }
+
+class YamlLoader {
+ public:
+  YamlLoader(YAML::Node node, std::string file, std::string prefix, bool required)
+      : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)),
+        required_(required) {}
+
+  void number(const char* key, double& out, double lo, double hi) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    double x = 0.0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, x) || is_bool_word(n)) {
+      fail(n, key, "expected a number, got " + describe(n));
+    }
+    if (!(x >= lo && x <= hi)) {
+      fail(n, key, "value " + n.Scalar() + " is out of range [" + fmt_number(lo) + ", " +
+                       fmt_number(hi) + "]");
+    }
+    out = x;
+  }
+  template <class I>
+  void integer(const char* key, I& out, int64_t lo, int64_t hi) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    int64_t x = 0;
+    if (!n.IsScalar() || !YAML::convert<int64_t>::decode(n, x)) {
+      fail(n, key, "expected an integer, got " + describe(n));
+    }
+    if (x < lo || x > hi) {
+      fail(n, key, "value " + n.Scalar() + " is out of range [" + std::to_string(lo) + ", " +
+                       std::to_string(hi) + "]");
+    }
+    out = static_cast<I>(x);
+  }
+  void vec3(const char* key, Eigen::Vector3d& out, double lo, double hi) {
+    vec(key, out.data(), 3, lo, hi);
+  }
+  void vec2(const char* key, Eigen::Vector2d& out, double lo, double hi) {
+    vec(key, out.data(), 2, lo, hi);
+  }
+  void boolean(const char* key, bool& out) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    bool b = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) {
+      fail(n, key, "expected true or false, got " + describe(n));
+    }
+    out = b;
+  }
+  void mode(const char* key, ModeSwitch& out) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    try {
+      if (!n.IsScalar()) throw std::invalid_argument("");
+      out = parse_mode_switch(n.Scalar());
+    } catch (const std::invalid_argument&) {
+      fail(n, key, "expected F, P or A, got " + describe(n));
+    }
+  }
+  void text(const char* key, std::string& out) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    if (!n.IsScalar()) fail(n, key, "expected a string, got " + describe(n));
+    out = n.Scalar();
+  }
+  template <class F>
+  void section(const char* key, F&& f) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    if (!n.IsMap()) fail(n, key, "expected a mapping of keys, got " + describe(n));
+    YamlLoader sub(n, file_, prefix_ + key + ".", required_);
+    f(sub);
+    sub.finish();
+  }
+  /// Unknown keys are errors; then the first missing key (a misspelt key reads as unknown).
+  void finish() const {
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.Scalar();
+      if (!seen_.count(k)) fail(kv.first, k.c_str(), "unknown key");
+    }
+    if (!missing_.empty()) fail(node_, missing_.c_str(), "missing key");
+  }
+  bool has(const char* key) const { return node_[key].IsDefined(); }
+  void mark_seen(const char* key) { seen_.insert(key); }
+  void set_required(bool required) { required_ = required; }
+  const std::string& file() const { return file_; }
+  [[noreturn]] void fail(const YAML::Node& at, const char* key, const std::string& what) const {
+    throw ScenarioError(file_ + ":" + std::to_string(line_of(at)) + ": " + prefix_ + key + ": " +
+                        what);
+  }
+  const YAML::Node& node() const { return node_; }
+
+ private:
+  bool get(const char* key, YAML::Node& out) {
+    seen_.insert(key);
+    const YAML::Node n = node_[key];
+    if (!n.IsDefined()) {
+      if (required_ && missing_.empty()) missing_ = key;
+      return false;
+    }
+    if (n.IsNull()) fail(n, key, "missing value");
+    out = n;
+    return true;
+  }
+  static bool is_bool_word(const YAML::Node& n) {
+    bool b;
+    return YAML::convert<bool>::decode(n, b);
+  }
+  static std::string describe(const YAML::Node& n) {
+    if (n.IsSequence()) return "a list";
+    if (n.IsMap()) return "a mapping";
+    if (n.IsNull()) return "nothing";
+    return "'" + n.Scalar() + "'";
+  }
+  void vec(const char* key, double* out, int size, double lo, double hi) {
+    YAML::Node n;
+    if (!get(key, n)) return;
+    if (!n.IsSequence() || static_cast<int>(n.size()) != size) {
+      fail(n, key, "expected a list of " + std::to_string(size) + " numbers, got " + describe(n));
+    }
+    for (int i = 0; i < size; ++i) {
+      const YAML::Node e = n[static_cast<size_t>(i)];
+      double x = 0.0;
+      if (!e.IsScalar() || !YAML::convert<double>::decode(e, x) || is_bool_word(e)) {
+        fail(e, key, "element " + std::to_string(i) + ": expected a number, got " + describe(e));
+      }
+      if (!(x >= lo && x <= hi)) {
+        fail(e, key, "element " + std::to_string(i) + ": value " + e.Scalar() +
+                         " is out of range [" + fmt_number(lo) + ", " + fmt_number(hi) + "]");
+      }
+      out[i] = x;
+    }
+  }
+
+  YAML::Node node_;
+  std::string file_;
+  std::string prefix_;
+  bool required_;
+  std::set<std::string> seen_;
+  std::string missing_;  // the first required key not found (reported by finish())
+};
+
+template <class S, class V>
+void visit_scenario_sections(S& s, V& v) {
+  v.section("vehicle", [&](V& x) { visit_vehicle(s.vehicle, x); });
+  v.section("battery", [&](V& x) { visit_battery(s.battery, x); });
+  v.section("quirks", [&](V& x) { visit_quirks(s.quirks, x); });
+  v.section("sensors", [&](V& x) { visit_sensors(s.sensors, x); });
+  v.section("initial", [&](V& x) { visit_initial(s.initial, x); });
+  v.section("n1", [&](V& x) { visit_n1(s.n1, x); });
+}
+
+void load_wind(YamlLoader& top, WindParams& wind) {
+  if (!top.has("wind")) {
+    top.mark_seen("wind");
+    top.section("wind", [](YamlLoader&) {});  // reports "missing key" when required
+    return;
+  }
+  top.section("wind", [&](YamlLoader& w) {
+    std::string preset = wind.preset;
+    w.text("preset", preset);  // required in a full file; an overlay may keep the base's
+    if (!kWindPresets.count(preset)) {
+      w.fail(w.node()["preset"], "preset",
+             "unknown preset '" + preset + "' (none, calm, fan, outdoor or custom)");
+    }
+    if (preset != "custom") {
+      if (w.has("preset")) wind = wind_preset(preset);
+      w.set_required(false);  // a preset's values may be overridden one by one
+    }
+    wind.preset = preset;
+    visit_wind_fields(wind, w);
+  });
+}
+
+Scenario load_file(const std::string& path, int depth) {
+  if (depth > 8) throw ScenarioError(path + ":1: extends: chain deeper than 8 files (a cycle?)");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ScenarioError(path + ":0: cannot open the scenario file");
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg);
+  }
+  if (!root.IsMap()) throw ScenarioError(path + ":1: expected a mapping of keys at the top level");
+
+  Scenario s;
+  bool required = true;
+  YamlLoader top(root, path, "", true);
+  if (top.has("extends")) {
+    std::string base;
+    top.set_required(false);
+    top.text("extends", base);
+    const std::filesystem::path base_path =
+        std::filesystem::path(path).parent_path() / std::filesystem::path(base);
+    try {
+      s = load_file(base_path.string(), depth + 1);
+    } catch (const ScenarioError& e) {
+      top.fail(root["extends"], "extends", std::string("in the base file: ") + e.what());
+    }
+    required = false;
+  }
+  top.set_required(required);
+  s.source_file = path;
+  top.text("name", s.name);
+  top.integer("seed", s.seed, 0, INT64_MAX);
+  visit_scenario_sections(s, top);
+  load_wind(top, s.wind);
+  top.finish();
+  try {
+    s.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(path + ":1: " + e.what());
+  }
+  return s;
+}
+
+}  // namespace
+
+void VehicleParams::validate() const {
+  RangeCheck c("vehicle.");
+  visit_vehicle(*this, c);
+}
+void BatteryParams::validate() const {
+  RangeCheck c("battery.");
+  visit_battery(*this, c);
+  if (cell_empty_V >= cell_full_V) {
+    throw std::invalid_argument("battery.cell_empty_V must be below battery.cell_full_V");
+  }
+}
+void QuirkParams::validate() const {
+  RangeCheck c("quirks.");
+  visit_quirks(*this, c);
+}
+void WindParams::validate() const {
+  if (!kWindPresets.count(preset)) throw std::invalid_argument("wind.preset: unknown '" + preset + "'");
+  RangeCheck c("wind.");
+  visit_wind_fields(*this, c);
+  if (fan_enabled && fan.direction_w.norm() < 0.1) {
+    throw std::invalid_argument("wind.fan.direction_w must not be (close to) zero");
+  }
+}
+void SensorNoiseParams::validate() const {
+  RangeCheck c("sensors.");
+  visit_sensors(*this, c);
+}
+void InitialState::validate() const {
+  RangeCheck c("initial.");
+  visit_initial(*this, c);
+  if (position_w_m.z() < 0.0) throw std::invalid_argument("initial.position_w_m: z below the ground");
+}
+void N1Params::validate() const {
+  RangeCheck c("n1.");
+  visit_n1(*this, c);
+}
+
+void Scenario::validate() const {
+  vehicle.validate();
+  battery.validate();
+  quirks.validate();
+  wind.validate();
+  sensors.validate();
+  initial.validate();
+  n1.validate();
+  const double hover_thrust_N = vehicle.mass_kg * vehicle.gravity_mps2;
+  if (hover_thrust_N >= vehicle.max_thrust_N) {
+    throw std::invalid_argument("vehicle.max_thrust_N is below the hover thrust of vehicle.mass_kg");
+  }
+}
+
+std::string Scenario::to_yaml() const {
+  std::ostringstream out;
+  YamlWriter w(out, 0);
+  w.text("name", name);
+  w.integer("seed", seed, 0, 0);
+  visit_scenario_sections(*this, w);
+  w.section("wind", [&](YamlWriter& x) {
+    x.text("preset", wind.preset);
+    visit_wind_fields(wind, x);
+  });
+  return out.str();
+}
+
+Scenario load_scenario(const std::string& path) { return load_file(path, 0); }
+
+WindParams wind_preset(const std::string& name) {
+  WindParams w;
+  w.preset = name;
+  if (name == "none") {
+    w.gust_std_mps.setZero();
+  } else if (name == "calm") {
+    // Indoor air: a few cm/s of slow draughts.
+  } else if (name == "fan") {
+    // 260 W, 300 m^3/min fan 2.5 m upwind of the hover point (0, 0, 1.2), blowing north.
+    w.fan_enabled = true;
+    w.gust_std_mps = Eigen::Vector3d(0.25, 0.25, 0.15);
+    w.gust_time_constant_s = 0.5;
+  } else if (name == "outdoor") {
+    // Gusty outdoor wind: 5.5 m/s mean from the south, 1 m/s gusts over ~2 s.
+    w.mean_w_mps = Eigen::Vector3d(5.5, 0.0, 0.0);
+    w.gust_std_mps = Eigen::Vector3d(1.0, 1.0, 0.4);
+    w.gust_time_constant_s = 2.0;
+  } else if (name == "custom") {
+    w.gust_std_mps.setZero();
+  } else {
+    throw std::invalid_argument("unknown wind preset '" + name +
+                                "' (none, calm, fan, outdoor, custom)");
+  }
+  return w;
+}
+
+const char* to_string(ModeSwitch mode) {
+  switch (mode) {
+    case ModeSwitch::kF: return "F";
+    case ModeSwitch::kP: return "P";
+    case ModeSwitch::kA: return "A";
+  }
+  return "?";
+}
+
+ModeSwitch parse_mode_switch(const std::string& text) {
+  std::string t = text;
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::toupper(c); });
+  if (t == "F") return ModeSwitch::kF;
+  if (t == "P") return ModeSwitch::kP;
+  if (t == "A") return ModeSwitch::kA;
+  throw std::invalid_argument("mode switch must be F, P or A, not '" + text + "'");
+}
+
+}  // namespace kestrel::sim
