@@ -317,6 +317,10 @@ Error Reader::missing(std::string_view key) const {
 
 Reader Reader::make_child(detail::Entry* e, std::string_view key) {
   const std::string path = detail::join_path(state_->path, key);
+  // Taking the same child twice gives the same state (so reads through either count).
+  for (const auto& c : state_->children) {
+    if (c->path == path) return Reader(c);
+  }
   auto child = e != nullptr
                    ? detail::make_map_state(state_->file, e->value, e->key_mark, path)
                    : detail::make_map_state(state_->file, YAML::Node(), state_->mark, path);
@@ -345,6 +349,12 @@ std::vector<Reader> Reader::child_list(std::string_view key, bool required) {
   for (std::size_t i = 0; i < e->value.size(); ++i) {
     const YAML::Node item = e->value[i];
     const Location item_at = detail::element_location(at, item, i);
+    const auto same = std::find_if(state_->children.begin(), state_->children.end(),
+                                   [&](const auto& c) { return c->path == item_at.key_path; });
+    if (same != state_->children.end()) {
+      out.push_back(Reader(*same));
+      continue;
+    }
     YAML::Mark mark = e->key_mark;
     if (item.Mark().line >= 0) mark = item.Mark();
     auto child = detail::make_map_state(state_->file, item, mark, item_at.key_path);

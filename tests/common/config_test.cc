@@ -103,6 +103,10 @@ waypoints:
   wps[0].required<double>("y_m");
   wps[1].required<double>("x_m");
   EXPECT_NO_THROW(r.finish());
+  // Taking a child again gives the same reader state.
+  r.child("vehicle").child("inner_loop");
+  r.child_list("waypoints");
+  EXPECT_NO_THROW(r.finish());
   // Optional children and lists default to empty.
   Reader opt = r.optional_child("safety");
   EXPECT_EQ(opt.optional<double>("geofence_m", 50.0), 50.0);
