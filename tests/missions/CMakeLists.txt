@@ -1,0 +1,2 @@
+# Tests of the mission libraries: trajectory generation and the mission file format.
+kestrel_test(trajectory_test SOURCES trajectory_test.cc DEPS kestrel_trajectory)
