@@ -158,6 +158,15 @@ struct MovementFlag {
 /// The paper's flag: roll/pitch angle, vertical thrust, yaw rate, body frame, not stable.
 inline constexpr uint8_t kFlagAngleThrustYawRateBody = 0x2A;
 
+/// Documented limits of movement control (n1-protocol.md, "Limits and preconditions"). The codec
+/// does not clamp; the driver does (and the simulated vehicle may model the autopilot's own limits).
+inline constexpr float kMaxRollPitchDeg = 30.0f;
+inline constexpr float kMaxYawRateDegps = 100.0f;
+inline constexpr float kMaxVerticalVelocityMps = 4.0f;
+inline constexpr float kMaxHorizontalVelocityMps = 10.0f;
+inline constexpr float kMinThrustPct = 10.0f;
+inline constexpr float kMaxThrustPct = 100.0f;
+
 /// Setpoint in N1 frames: for flag 0x2A x = roll [deg], y = pitch [deg], z = thrust [%],
 /// yaw = yaw rate [deg/s]; other flags per the mode (m/s, m, deg). Session 0, 35-byte frame.
 struct MovementControl {
