@@ -1,5 +1,5 @@
 # N1 driver of kestreld (daemon/n1_driver, N1DriverOptions). Every key is required; times are
-# integer nanoseconds. Values of the flown system (Sa et al. 2018, ETH mav_dji_ros_interface
+# in seconds (keys ending in _s). Values of the flown system (Sa et al. 2018, ETH mav_dji_ros_interface
 # "raven" config in ../shared/data/calib/zr300_raven/dji_interface_params.yaml) and of
 # ../shared/docs/n1-protocol.md / vehicle-and-sensor-facts.md.
 
@@ -31,28 +31,28 @@ setpoint_rate_hz: 50                    # 100 Hz failed on the real link
 # all of them for the estimator, the status and the authority logic).
 broadcast_frequency_codes: [3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0, 0, 0, 0]
 expected_broadcast_rate_hz: 50
-health_window_ns: 1000000000
+health_window_s: 1
 
 # --- Timeouts and retries (reliable sessions; the protocol's minimum timeout is 20 ms)
-version_timeout_ns: 200000000
+version_timeout_s: 0.2
 version_sends: 3
-activation_timeout_ns: 500000000
+activation_timeout_s: 0.5
 activation_sends: 3
-activation_retry_period_ns: 2000000000  # after a refusal such as code 3
-frequency_timeout_ns: 200000000
+activation_retry_period_s: 2  # after a refusal such as code 3
+frequency_timeout_s: 0.2
 frequency_sends: 3
-authority_timeout_ns: 500000000         # obtain/release: 500 ms x 2 sends (DJI SDK, ETH code)
+authority_timeout_s: 0.5         # obtain/release: 500 ms x 2 sends (DJI SDK, ETH code)
 authority_sends: 2
 authority_in_progress_limit: 5
-authority_retry_period_ns: 2000000000
-task_timeout_ns: 500000000
+authority_retry_period_s: 2
+task_timeout_s: 0.5
 task_sends: 2
-handshake_retry_period_ns: 1000000000
-link_loss_timeout_ns: 500000000         # no broadcast for 25 periods: link lost
-reacquire_delay_ns: 500000000
-control_device_grace_ns: 1000000000
+handshake_retry_period_s: 1
+link_loss_timeout_s: 0.5         # no broadcast for 25 periods: link lost
+reacquire_delay_s: 0.5
+control_device_grace_s: 1
 
 # --- Behaviour
 obtain_control_on_start: true
 reacquire_on_mode_f: true
-setpoint_stale_ns: 100000000            # 5 setpoint periods; then the stream stops and the N1 holds
+setpoint_stale_s: 0.1            # 5 setpoint periods; then the stream stops and the N1 holds

@@ -7,6 +7,11 @@
 #include <cstdint>
 #include <string>
 
+namespace kestrel::config {
+class Reader;
+class Writer;
+}  // namespace kestrel::config
+
 namespace kestrel::daemon {
 
 struct N1DriverOptions {
@@ -73,13 +78,20 @@ struct N1DriverOptions {
 
   /// Throws std::invalid_argument naming the field and the bad value.
   void validate() const;
-  /// The options as YAML text (the same keys that load_n1_driver_options reads).
+
+  /// Reads every key from `r` (all required; times in the file are in SECONDS, keys ending in
+  /// _s) and validates. Throws config::Error (a std::runtime_error) naming file:line:column and
+  /// the key path. Does not call r.finish(): the caller does, once, for the whole document, so
+  /// that these options can also sit in a bigger file (e.g. under `n1_driver:`).
+  static N1DriverOptions load(config::Reader r);
+  /// Writes every key (the same that load() reads).
+  void save(config::Writer w) const;
+  /// The options as YAML text (save() into a fresh writer).
   std::string to_yaml() const;
 };
 
-/// Loads and validates the options from a YAML file. Every key of N1DriverOptions::to_yaml() is
-/// required; an unknown key, a missing key, a wrong type or an out-of-range value throws
-/// std::runtime_error naming the file, the line and the key.
+/// Loads a file that holds only these options (config/n1_driver.yaml): load() + finish(), so an
+/// unknown key is an error too. Throws config::Error naming the file, the line and the key.
 N1DriverOptions load_n1_driver_options(const std::string& path);
 /// The same from YAML text; `source` names it in errors.
 N1DriverOptions parse_n1_driver_options(const std::string& yaml_text, const std::string& source);

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -45,14 +46,18 @@ TEST(N1DriverOptions, ShippedConfigHasTheFlownValues) {
   EXPECT_DOUBLE_EQ(o.setpoint_rate_hz, 50.0);
   for (int i = 0; i < 12; ++i) EXPECT_EQ(o.broadcast_frequency_codes[i], 3) << i;
   EXPECT_EQ(o.authority_timeout_ns, 500'000'000);
+  EXPECT_EQ(o.setpoint_stale_ns, 100'000'000);
+  EXPECT_EQ(o.link_loss_timeout_ns, 500'000'000);
   EXPECT_EQ(o.authority_sends, 2);
 }
 
 TEST(N1DriverOptions, UnknownKeyNamesFileLineAndKey) {
-  const std::string yaml = "app_id: 1\nbogus_key: 3\n";
+  const std::string yaml = N1DriverOptions{}.to_yaml() + "bogus_key: 3\n";
+  const int line = static_cast<int>(std::count(yaml.begin(), yaml.end(), '\n'));
   const std::string err = error_of(yaml);
-  EXPECT_NE(err.find("test.yaml:2"), std::string::npos) << err;
+  EXPECT_NE(err.find("test.yaml:" + std::to_string(line)), std::string::npos) << err;
   EXPECT_NE(err.find("bogus_key"), std::string::npos) << err;
+  EXPECT_NE(err.find("unknown"), std::string::npos) << err;
 }
 
 TEST(N1DriverOptions, MissingKeyIsNamed) {
@@ -60,22 +65,29 @@ TEST(N1DriverOptions, MissingKeyIsNamed) {
   const size_t at = yaml.find("setpoint_rate_hz:");
   yaml.erase(at, yaml.find('\n', at) - at + 1);
   const std::string err = error_of(yaml);
-  EXPECT_NE(err.find("missing key 'setpoint_rate_hz'"), std::string::npos) << err;
+  EXPECT_NE(err.find("setpoint_rate_hz"), std::string::npos) << err;
+  EXPECT_NE(err.find("missing"), std::string::npos) << err;
 }
 
 TEST(N1DriverOptions, WrongTypeNamesLineAndKey) {
   const std::string err = error_of(with_line("max_tilt_deg", "max_tilt_deg: steep"));
   EXPECT_NE(err.find("max_tilt_deg"), std::string::npos) << err;
-  EXPECT_NE(err.find("wrong type"), std::string::npos) << err;
+  EXPECT_NE(err.find("expected a number"), std::string::npos) << err;
   EXPECT_NE(err.find("test.yaml:"), std::string::npos) << err;
 }
 
 TEST(N1DriverOptions, OutOfRangeNamesKey) {
-  std::string err = error_of(with_line("max_tilt_deg", "max_tilt_deg: 45"));
-  EXPECT_NE(err.find("max_tilt_deg"), std::string::npos) << err;
+  const std::string yaml = with_line("max_tilt_deg", "max_tilt_deg: 45");
+  const int line = 1 + static_cast<int>(std::count(yaml.begin(), yaml.begin() + yaml.find("max_tilt_deg:"), '\n'));
+  std::string err = error_of(yaml);
+  EXPECT_NE(err.find("test.yaml:" + std::to_string(line) + ":1: max_tilt_deg"), std::string::npos) << err;
   EXPECT_NE(err.find("(0, 30]"), std::string::npos) << err;
   err = error_of(with_line("app_key_hex", "app_key_hex: \"abc\""));
   EXPECT_NE(err.find("app_key_hex"), std::string::npos) << err;
+  err = error_of(with_line("version_timeout_s", "version_timeout_s: 0.001"));
+  EXPECT_NE(err.find("version_timeout_s"), std::string::npos) << err;
+  err = error_of(with_line("broadcast_frequency_codes", "broadcast_frequency_codes: [3, 3]"));
+  EXPECT_NE(err.find("16 codes"), std::string::npos) << err;
   err = error_of(with_line("broadcast_frequency_codes", "broadcast_frequency_codes: [3, 3, 9, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0, 0, 0, 0]"));
   EXPECT_NE(err.find("broadcast_frequency_codes"), std::string::npos) << err;
 }
