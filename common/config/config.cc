@@ -22,12 +22,14 @@ std::string number_text(double x) {
 // also takes "inf", "nan", "infinity" and hex with a flag; those are not YAML numbers.
 bool looks_numeric(std::string_view s) {
   if (!s.empty() && (s[0] == '+' || s[0] == '-')) s.remove_prefix(1);
-  return !s.empty() && (std::isdigit(static_cast<unsigned char>(s[0])) ||
-                        (s[0] == '.' && s.size() > 1 && std::isdigit(static_cast<unsigned char>(s[1]))));
+  return !s.empty() &&
+         (std::isdigit(static_cast<unsigned char>(s[0])) ||
+          (s[0] == '.' && s.size() > 1 && std::isdigit(static_cast<unsigned char>(s[1]))));
 }
 
 bool parse_double_text(const std::string& text, double* out) {
-  static const std::vector<std::string> kPosInf = {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"};
+  static const std::vector<std::string> kPosInf = {".inf",  ".Inf",  ".INF",
+                                                   "+.inf", "+.Inf", "+.INF"};
   static const std::vector<std::string> kNegInf = {"-.inf", "-.Inf", "-.INF"};
   static const std::vector<std::string> kNan = {".nan", ".NaN", ".NAN"};
   auto in = [&](const std::vector<std::string>& v) {
@@ -67,7 +69,8 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-void collect_unknown(const detail::MapState& s, std::vector<std::pair<Location, std::string>>* out) {
+void collect_unknown(const detail::MapState& s,
+                     std::vector<std::pair<Location, std::string>>* out) {
   for (const detail::Entry& e : s.entries) {
     if (e.read) continue;
     std::string detail = "unknown key";
@@ -105,7 +108,9 @@ std::string format_location(const Location& where) {
 }
 
 Error::Error(Location where, const std::string& detail)
-    : std::runtime_error(format_location(where) + detail), where_(std::move(where)), detail_(detail) {}
+    : std::runtime_error(format_location(where) + detail),
+      where_(std::move(where)),
+      detail_(detail) {}
 
 bool Range::contains(double x) const {
   if (std::isnan(x)) return false;
@@ -311,8 +316,9 @@ Location Reader::where(const detail::Entry& e) const {
 Error Reader::missing(std::string_view key) const {
   std::string detail = "missing required key";
   if (!state_->path.empty()) detail += " (in the map '" + state_->path + "')";
-  return Error(detail::location_of(*state_->file, state_->mark, detail::join_path(state_->path, key)),
-               detail);
+  return Error(
+      detail::location_of(*state_->file, state_->mark, detail::join_path(state_->path, key)),
+      detail);
 }
 
 Reader Reader::make_child(detail::Entry* e, std::string_view key) {
@@ -345,7 +351,8 @@ std::vector<Reader> Reader::child_list(std::string_view key, bool required) {
   }
   const Location at = where(*e);
   if (e->value.IsNull()) return out;
-  if (!e->value.IsSequence()) detail::fail(at, "expected a sequence of maps, got " + detail::describe(e->value));
+  if (!e->value.IsSequence())
+    detail::fail(at, "expected a sequence of maps, got " + detail::describe(e->value));
   for (std::size_t i = 0; i < e->value.size(); ++i) {
     const YAML::Node item = e->value[i];
     const Location item_at = detail::element_location(at, item, i);
@@ -383,8 +390,9 @@ Error Reader::error(std::string_view key, const std::string& detail) const {
   for (const detail::Entry& e : state_->entries) {
     if (e.key == key) return Error(where(e), detail);
   }
-  return Error(detail::location_of(*state_->file, state_->mark, detail::join_path(state_->path, key)),
-               detail);
+  return Error(
+      detail::location_of(*state_->file, state_->mark, detail::join_path(state_->path, key)),
+      detail);
 }
 
 }  // namespace kestrel::config

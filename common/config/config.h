@@ -3,7 +3,8 @@
 //
 //   vehicle.yaml:12:3: vehicle.mass_kg: 0.0 is out of range [0.1, 20]
 //
-// Loading, in an options struct (../shared/STYLE.md #3: options load, validate and print themselves):
+// Loading, in an options struct (../shared/STYLE.md #3: options load, validate and print
+// themselves):
 //
 //   struct InnerLoop {
 //     double tau_roll_s = 0.2;
@@ -20,9 +21,9 @@
 //       Vehicle v;
 //       v.mass_kg = r.required<double>("mass_kg", config::Range{0.1, 20.0});
 //       v.wind = r.optional<std::string>("wind", "calm", config::OneOf{{"calm", "fan", "gusty"}});
-//       v.inertia_kgm2 = r.required<Eigen::Vector3d>("inertia_kgm2", config::Range::greater_than(0));
-//       v.inner = InnerLoop::load(r.child("inner_loop"));
-//       return v;
+//       v.inertia_kgm2 = r.required<Eigen::Vector3d>("inertia_kgm2",
+//       config::Range::greater_than(0)); v.inner = InnerLoop::load(r.child("inner_loop")); return
+//       v;
 //     }
 //   };
 //   config::Node root = config::load_file("vehicle.yaml");   // throws config::Error (file:line)
@@ -205,8 +206,8 @@ T parse_number(const YAML::Node& node, const Location& where, const C& constrain
   if constexpr (std::is_floating_point_v<T>) {
     value = static_cast<T>(parse_floating(node, where));
   } else if constexpr (std::is_signed_v<T>) {
-    value = static_cast<T>(parse_signed(node, where, std::numeric_limits<T>::min(),
-                                        std::numeric_limits<T>::max()));
+    value = static_cast<T>(
+        parse_signed(node, where, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
   } else {
     value = static_cast<T>(parse_unsigned(node, where, std::numeric_limits<T>::max()));
   }
@@ -242,8 +243,8 @@ T parse(const YAML::Node& node, const Location& where, const C& constraint) {
       static_assert(std::is_same_v<C, NoConstraint>, "durations take a config::Range (seconds)");
     }
     using Ticks = std::chrono::duration<double, typename T::period>;
-    const double ticks = std::chrono::duration_cast<Ticks>(std::chrono::duration<double>(seconds))
-                             .count();
+    const double ticks =
+        std::chrono::duration_cast<Ticks>(std::chrono::duration<double>(seconds)).count();
     if (!std::isfinite(ticks) ||
         std::abs(ticks) >= static_cast<double>(std::numeric_limits<typename T::rep>::max())) {
       fail(where, "duration " + node.Scalar() + " s is not finite or too long");
@@ -254,8 +255,8 @@ T parse(const YAML::Node& node, const Location& where, const C& constraint) {
     T out;
     out.reserve(node.size());
     for (std::size_t i = 0; i < node.size(); ++i) {
-      out.push_back(parse<typename T::value_type>(node[i], element_location(where, node[i], i),
-                                                  constraint));
+      out.push_back(
+          parse<typename T::value_type>(node[i], element_location(where, node[i], i), constraint));
     }
     return out;
   } else if constexpr (IsEigenMatrix<T>::value) {
@@ -274,9 +275,9 @@ T parse(const YAML::Node& node, const Location& where, const C& constraint) {
     } else if constexpr (R == 1 || Cc == 1) {
       constexpr int N = R * Cc;
       if (!node.IsSequence() || node.size() != static_cast<std::size_t>(N)) {
-        fail(where, "expected a sequence of " + std::to_string(N) + " numbers, got " +
-                        (node.IsSequence() ? std::to_string(node.size()) + " elements"
-                                           : describe(node)));
+        fail(where,
+             "expected a sequence of " + std::to_string(N) + " numbers, got " +
+                 (node.IsSequence() ? std::to_string(node.size()) + " elements" : describe(node)));
       }
       T out;
       for (int i = 0; i < N; ++i) {
@@ -286,17 +287,18 @@ T parse(const YAML::Node& node, const Location& where, const C& constraint) {
     } else {
       const std::string shape = std::to_string(R) + " rows of " + std::to_string(Cc) + " numbers";
       if (!node.IsSequence() || node.size() != static_cast<std::size_t>(R)) {
-        fail(where, "expected " + shape + ", got " +
-                        (node.IsSequence() ? std::to_string(node.size()) + " rows" : describe(node)));
+        fail(where,
+             "expected " + shape + ", got " +
+                 (node.IsSequence() ? std::to_string(node.size()) + " rows" : describe(node)));
       }
       T out;
       for (int r = 0; r < R; ++r) {
         const YAML::Node row = node[r];
         const Location row_where = element_location(where, row, r);
         if (!row.IsSequence() || row.size() != static_cast<std::size_t>(Cc)) {
-          fail(row_where, "expected a row of " + std::to_string(Cc) + " numbers, got " +
-                              (row.IsSequence() ? std::to_string(row.size()) + " elements"
-                                                : describe(row)));
+          fail(row_where,
+               "expected a row of " + std::to_string(Cc) + " numbers, got " +
+                   (row.IsSequence() ? std::to_string(row.size()) + " elements" : describe(row)));
         }
         for (int c = 0; c < Cc; ++c) {
           out(r, c) = parse<S>(row[c], element_location(row_where, row[c], c), constraint);

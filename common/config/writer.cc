@@ -28,15 +28,26 @@ std::string format_string(std::string_view s) {
   std::string out = "\"";
   for (const char ch : s) {
     switch (ch) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(ch) < 0x20) {
           char hex[8];
-          std::snprintf(hex, sizeof hex, "\\x%02x", static_cast<unsigned>(static_cast<unsigned char>(ch)));
+          std::snprintf(hex, sizeof hex, "\\x%02x",
+                        static_cast<unsigned>(static_cast<unsigned char>(ch)));
           out += hex;
         } else {
           out += ch;
@@ -59,8 +70,8 @@ std::string format_seconds(long long count, long long num, long long den) {
   }
   // Exact decimal: count / 10^digits.
   const bool negative = count < 0;
-  const unsigned long long magnitude =
-      negative ? 0ULL - static_cast<unsigned long long>(count) : static_cast<unsigned long long>(count);
+  const unsigned long long magnitude = negative ? 0ULL - static_cast<unsigned long long>(count)
+                                                : static_cast<unsigned long long>(count);
   const unsigned long long whole = magnitude / static_cast<unsigned long long>(den);
   unsigned long long frac = magnitude % static_cast<unsigned long long>(den);
   std::string s = (negative ? "-" : "") + std::to_string(whole) + ".";
@@ -138,7 +149,9 @@ std::shared_ptr<detail::WriterNode> Writer::slot(std::string_view key,
   return n;
 }
 
-Writer Writer::child(std::string_view key) { return Writer(slot(key, detail::WriterNode::Kind::kMap)); }
+Writer Writer::child(std::string_view key) {
+  return Writer(slot(key, detail::WriterNode::Kind::kMap));
+}
 
 Writer Writer::append(std::string_view key) {
   auto list = slot(key, detail::WriterNode::Kind::kList);

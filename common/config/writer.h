@@ -80,9 +80,9 @@ std::string format_value(const T& v) {
 struct WriterNode {
   enum class Kind { kValue, kMap, kList };
   Kind kind = Kind::kMap;
-  std::string value;                                                  // kValue: flow text
+  std::string value;                                                     // kValue: flow text
   std::vector<std::pair<std::string, std::shared_ptr<WriterNode>>> map;  // kMap, in order
-  std::vector<std::shared_ptr<WriterNode>> list;                      // kList: maps
+  std::vector<std::shared_ptr<WriterNode>> list;                         // kList: maps
 };
 
 }  // namespace detail

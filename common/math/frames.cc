@@ -21,8 +21,12 @@ Vec3 world_from_ned(const Vec3& v_n) { return flip_yz(v_n); }
 Vec3 ned_from_world(const Vec3& v_w) { return flip_yz(v_w); }
 
 // q_w_b = Rx(pi) q_n_d Rx(pi): with q = (w, x, y, z) this is exactly (w, x, -y, -z).
-Quat q_w_b_from_q_n_d(const Quat& q_n_d) { return canonical(q_w_n() * q_n_d * q_b_d().conjugate()); }
-Quat q_n_d_from_q_w_b(const Quat& q_w_b) { return canonical(q_w_n().conjugate() * q_w_b * q_b_d()); }
+Quat q_w_b_from_q_n_d(const Quat& q_n_d) {
+  return canonical(q_w_n() * q_n_d * q_b_d().conjugate());
+}
+Quat q_n_d_from_q_w_b(const Quat& q_w_b) {
+  return canonical(q_w_n().conjugate() * q_w_b * q_b_d());
+}
 
 EulerZyx euler_w_b_from_euler_n_d(const EulerZyx& e_n_d) {
   return {e_n_d.roll_rad, -e_n_d.pitch_rad, -e_n_d.yaw_rad};
@@ -36,7 +40,8 @@ N1AttitudeSetpoint n1_setpoint_from_body(double roll_rad, double pitch_rad, doub
 }
 
 Vec3 body_from_n1_setpoint(const N1AttitudeSetpoint& sp) {
-  return Vec3(rad_from_deg(sp.roll_deg), -rad_from_deg(sp.pitch_deg), -rad_from_deg(sp.yawrate_dps));
+  return Vec3(rad_from_deg(sp.roll_deg), -rad_from_deg(sp.pitch_deg),
+              -rad_from_deg(sp.yawrate_dps));
 }
 
 }  // namespace kestrel::math

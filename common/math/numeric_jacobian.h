@@ -36,7 +36,9 @@ inline constexpr double kNumericJacobianStep = 1e-6;
 
 // Ready-made (+)/(-) for the argument and result types of the project.
 inline constexpr auto euclidean_plus = [](const auto& x, const auto& d) { return (x + d).eval(); };
-inline constexpr auto euclidean_minus = [](const auto& y, const auto& y0) { return (y - y0).eval(); };
+inline constexpr auto euclidean_minus = [](const auto& y, const auto& y0) {
+  return (y - y0).eval();
+};
 inline constexpr auto so3_plus = [](const Quat& q, const Vec3& d) { return boxplus(q, d); };
 inline constexpr auto so3_minus = [](const Quat& a, const Quat& b) { return boxminus(a, b); };
 inline constexpr auto se3_plus = [](const Transform& T, const Vec6& d) { return boxplus(T, d); };
@@ -113,8 +115,8 @@ JacobianCheck check_jacobian(const Eigen::MatrixBase<A>& analytic,
   JacobianCheck c;
   std::ostringstream out;
   if (analytic.rows() != numeric.rows() || analytic.cols() != numeric.cols()) {
-    out << "shape mismatch: analytic " << analytic.rows() << "x" << analytic.cols()
-        << ", numeric " << numeric.rows() << "x" << numeric.cols();
+    out << "shape mismatch: analytic " << analytic.rows() << "x" << analytic.cols() << ", numeric "
+        << numeric.rows() << "x" << numeric.cols();
     c.message = out.str();
     return c;
   }

@@ -54,8 +54,8 @@ Vec3 vee(const Mat3& W) { return Vec3(W(2, 1), W(0, 2), W(1, 0)); }
 
 Quat exp_quat(const Vec3& w, Mat3* d_R_d_w) {
   const double t = w.norm();
-  double c;           // cos(t/2)
-  double s_over_t;    // sin(t/2)/t
+  double c;         // cos(t/2)
+  double s_over_t;  // sin(t/2)/t
   if (t < kSmallAngle_rad) {
     const double t2 = t * t;
     c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;

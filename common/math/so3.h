@@ -3,7 +3,8 @@
 // Conventions (one for the whole project, ../shared/STYLE.md #9):
 // - Hamilton quaternions, Eigen::Quaterniond. Eigen STORES (x, y, z, w) (q.coeffs()) but its
 //   constructor takes (w, x, y, z). Plain arrays at boundaries say their order: use
-//   quat_from_wxyz()/quat_to_wxyz() below (the N1 autopilot and Ceres' plain arrays are w, x, y, z).
+//   quat_from_wxyz()/quat_to_wxyz() below (the N1 autopilot and Ceres' plain arrays are w, x, y,
+//   z).
 // - q_a_b rotates coordinates of frame b into frame a: v_a = q_a_b * v_b (see frames.h).
 // - Perturbations are on the RIGHT, in the local (body) tangent space:
 //       R (+) delta = R * Exp(delta),     A (-) B = Log(B^-1 * A),     B (+) (A (-) B) = A.
@@ -54,7 +55,8 @@ Vec3 log(const Mat3& R, Mat3* d_w_d_R = nullptr);
 //   Exp(w + dw) = Exp(w) Exp(Jr(w) dw).
 // Left Jacobian Jl(w) = Jr(-w) = Jr(w)^T:  Exp(w + dw) = Exp(Jl(w) dw) Exp(w).
 // Inverses: Jr^-1(w) = I + [w]x/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [w]x^2, Jl^-1(w) = Jr^-1(-w).
-// The inverses are finite for t < 2 pi (Jr is singular at t = 2 pi); at t = pi the coefficient is 1/pi^2.
+// The inverses are finite for t < 2 pi (Jr is singular at t = 2 pi); at t = pi the coefficient is
+// 1/pi^2.
 Mat3 right_jacobian(const Vec3& w);
 Mat3 right_jacobian_inv(const Vec3& w);
 Mat3 left_jacobian(const Vec3& w);
@@ -68,7 +70,8 @@ Quat boxplus(const Quat& q, const Vec3& d, Mat3* d_res_d_q = nullptr, Mat3* d_re
 Vec3 boxminus(const Quat& a, const Quat& b, Mat3* d_res_d_a = nullptr, Mat3* d_res_d_b = nullptr);
 
 // v_a = R_a_b * v_b, with d_va_d_R = -R_a_b [v_b]x (right tangent) and d_va_d_vb = R_a_b.
-Vec3 rotate(const Quat& q_a_b, const Vec3& v_b, Mat3* d_va_d_R = nullptr, Mat3* d_va_d_vb = nullptr);
+Vec3 rotate(const Quat& q_a_b, const Vec3& v_b, Mat3* d_va_d_R = nullptr,
+            Mat3* d_va_d_vb = nullptr);
 // v_b = R_a_b^T * v_a, with d_vb_d_R = [R_a_b^T v_a]x (right tangent) and d_vb_d_va = R_a_b^T.
 Vec3 rotate_inverse(const Quat& q_a_b, const Vec3& v_a, Mat3* d_vb_d_R = nullptr,
                     Mat3* d_vb_d_va = nullptr);

@@ -32,7 +32,8 @@ Reader reader_of(const std::string& text, const std::string& name = "t.yaml") {
 }
 
 enum class Wind { kCalm, kFan, kGusty };
-const EnumNames<Wind> kWindNames = {{"calm", Wind::kCalm}, {"fan", Wind::kFan}, {"gusty", Wind::kGusty}};
+const EnumNames<Wind> kWindNames = {
+    {"calm", Wind::kCalm}, {"fan", Wind::kFan}, {"gusty", Wind::kGusty}};
 
 TEST(ConfigLoad, AllValueKinds) {
   Reader r = reader_of(R"(
@@ -139,7 +140,9 @@ TEST(ConfigErrors, TheBriefsExample) {
 TEST(ConfigErrors, MissingKey) {
   EXPECT_EQ(error_of([] { reader_of("a: 1\n").required<double>("mass_kg"); }),
             "t.yaml:1:1: mass_kg: missing required key");
-  EXPECT_EQ(error_of([] { reader_of("x: 1\nvehicle:\n  a: 1\n").child("vehicle").required<int>("motors"); }),
+  EXPECT_EQ(error_of([] {
+              reader_of("x: 1\nvehicle:\n  a: 1\n").child("vehicle").required<int>("motors");
+            }),
             "t.yaml:2:1: vehicle.motors: missing required key (in the map 'vehicle')");
   EXPECT_EQ(error_of([] { reader_of("a: 1\n").child("inner_loop"); }),
             "t.yaml:1:1: inner_loop: missing required key");
@@ -230,23 +233,34 @@ TEST(ConfigErrors, OutOfRangeAndNaN) {
       read(r);
     });
   };
-  EXPECT_EQ(err("mass_kg: .nan\n", [](Reader& r) { r.required<double>("mass_kg", Range{0.1, 20}); }),
+  EXPECT_EQ(err("mass_kg: .nan\n",
+                [](Reader& r) {
+                  r.required<double>("mass_kg", Range{0.1, 20});
+                }),
             "t.yaml:1:1: mass_kg: .nan is out of range [0.1, 20] (NaN is never in range)");
   EXPECT_EQ(err("k: 0\n", [](Reader& r) { r.required<double>("k", Range::greater_than(0)); }),
             "t.yaml:1:1: k: 0 is out of range (0, inf)");
   EXPECT_EQ(err("k: -.inf\n", [](Reader& r) { r.required<double>("k", Range::at_least(-5)); }),
             "t.yaml:1:1: k: -.inf is out of range [-5, inf)");
-  EXPECT_EQ(err("n: 9\n", [](Reader& r) { r.required<int>("n", Range{1, 8}); }),
+  EXPECT_EQ(err("n: 9\n",
+                [](Reader& r) {
+                  r.required<int>("n", Range{1, 8});
+                }),
             "t.yaml:1:1: n: 9 is out of range [1, 8]");
-  EXPECT_EQ(err("g: [1, 2, -3]\n", [](Reader& r) { r.required<Eigen::Vector3d>("g", Range::at_least(0)); }),
+  EXPECT_EQ(err("g: [1, 2, -3]\n",
+                [](Reader& r) { r.required<Eigen::Vector3d>("g", Range::at_least(0)); }),
             "t.yaml:1:11: g[2]: -3 is out of range [0, inf)");
   EXPECT_EQ(err("v: [1, .nan]\n", [](Reader& r) { r.required<std::vector<float>>("v", Range{}); }),
             "t.yaml:1:8: v[1]: .nan is out of range (-inf, inf) (NaN is never in range)");
-  EXPECT_EQ(err("period_s: 0\n", [](Reader& r) { r.required<milliseconds>("period_s", Range::greater_than(0)); }),
+  EXPECT_EQ(err("period_s: 0\n",
+                [](Reader& r) { r.required<milliseconds>("period_s", Range::greater_than(0)); }),
             "t.yaml:1:1: period_s: 0 is out of range (0, inf)");
   EXPECT_EQ(err("t_s: 1e30\n", [](Reader& r) { r.required<nanoseconds>("t_s"); }),
             "t.yaml:1:1: t_s: duration 1e30 s is not finite or too long");
-  EXPECT_EQ(err("mode: fast\n", [](Reader& r) { r.optional<std::string>("mode", "slow", OneOf{{"slow", "safe"}}); }),
+  EXPECT_EQ(err("mode: fast\n",
+                [](Reader& r) {
+                  r.optional<std::string>("mode", "slow", OneOf{{"slow", "safe"}});
+                }),
             "t.yaml:1:1: mode: 'fast' is not one of: slow, safe");
   // Bounds are inclusive unless open; NaN passes only without a Range.
   Reader r = reader_of("a: 0.1\nb: 20\nc: .nan\n");
@@ -263,7 +277,8 @@ TEST(ConfigErrors, DuplicateKeysSyntaxAndFiles) {
   const std::string syntax = error_of([] { load_string("a: [1, 2\nb: 3\n", "bad.yaml"); });
   EXPECT_EQ(syntax.rfind("bad.yaml:2:", 0), 0u) << syntax;
   EXPECT_NE(syntax.find("invalid YAML"), std::string::npos) << syntax;
-  EXPECT_EQ(error_of([] { reader_of("- 1\n- 2\n"); }), "t.yaml:1:1: expected a map, got a sequence");
+  EXPECT_EQ(error_of([] { reader_of("- 1\n- 2\n"); }),
+            "t.yaml:1:1: expected a map, got a sequence");
   EXPECT_EQ(error_of([] { load_file("/nonexistent/kestrel.yaml"); }),
             "/nonexistent/kestrel.yaml: cannot open the file");
 }

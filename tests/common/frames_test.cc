@@ -88,7 +88,7 @@ TEST(Frames, HeadingEastOfNorth) {
   const Quat q_w_b = q_w_b_from_q_n_d(q_n_d);
   const Vec3 forward_w = q_w_b * Vec3::UnitX();
   EXPECT_NEAR(forward_w.x(), std::cos(rad_from_deg(30.0)), 1e-15);  // north
-  EXPECT_NEAR(forward_w.y(), -0.5, 1e-15);                           // west < 0: east
+  EXPECT_NEAR(forward_w.y(), -0.5, 1e-15);                          // west < 0: east
   EXPECT_NEAR(euler_from_quat(q_w_b).yaw_rad, rad_from_deg(-30.0), 1e-15);
 }
 
@@ -116,8 +116,7 @@ TEST(Frames, N1SetpointSignRules) {
   // FRD attitude with the same rotation.
   const EulerZyx cmd_w_b{0.2, -0.1, 0.0};
   const N1AttitudeSetpoint s = n1_setpoint_from_body(cmd_w_b.roll_rad, cmd_w_b.pitch_rad, 0.0);
-  const EulerZyx e_n_d =
-      euler_from_quat(q_n_d_from_q_w_b(quat_from_euler(cmd_w_b)));
+  const EulerZyx e_n_d = euler_from_quat(q_n_d_from_q_w_b(quat_from_euler(cmd_w_b)));
   EXPECT_NEAR(rad_from_deg(s.roll_deg), e_n_d.roll_rad, 1e-14);
   EXPECT_NEAR(rad_from_deg(s.pitch_deg), e_n_d.pitch_rad, 1e-14);
   // Yaw rate in the body frame is the z body rate: omega_d = R_d_b omega_b.

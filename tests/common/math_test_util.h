@@ -36,9 +36,9 @@ inline Quat random_quat(std::mt19937_64& rng) {
 
 // Angles where the closed forms switch to series or become singular.
 inline std::vector<double> edge_angles_rad() {
-  return {0.0,    1e-12, 1e-9,  1e-7,  1e-5,          0.5e-4,        1e-4 * (1 - 1e-9),
-          1e-4,   1e-3,  0.1 - 1e-12,  0.1,           0.1 + 1e-12,   1.0,
-          kPi / 2, 3.0,  kPi - 1e-3,   kPi - 1e-6,    kPi - 1e-9};
+  return {0.0,  1e-12,      1e-9,        1e-7,      1e-5,        0.5e-4, 1e-4 * (1 - 1e-9),
+          1e-4, 1e-3,       0.1 - 1e-12, 0.1,       0.1 + 1e-12, 1.0,    kPi / 2,
+          3.0,  kPi - 1e-3, kPi - 1e-6,  kPi - 1e-9};
 }
 
 }  // namespace kestrel::math::testing

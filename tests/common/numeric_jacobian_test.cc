@@ -16,12 +16,10 @@ TEST(NumericJacobian, LinearMapIsExactish) {
 
 TEST(NumericJacobian, NonlinearKnownDerivative) {
   const Vec3 x(0.3, -1.2, 0.7);
-  auto f = [](const Vec3& v) {
-    return Vec3(std::sin(v[0]) * v[1], v[1] * v[1], std::exp(v[2]));
-  };
+  auto f = [](const Vec3& v) { return Vec3(std::sin(v[0]) * v[1], v[1] * v[1], std::exp(v[2])); };
   Mat3 J;
   J << std::cos(x[0]) * x[1], std::sin(x[0]), 0,  //
-      0, 2 * x[1], 0,                            //
+      0, 2 * x[1], 0,                             //
       0, 0, std::exp(x[2]);
   const auto check = check_jacobian(J, numeric_jacobian(f, x), 1e-8);
   EXPECT_TRUE(check.ok) << check.message;
@@ -59,9 +57,8 @@ TEST(NumericJacobian, CheckReportsMismatch) {
   n(0, 0) = NAN;
   EXPECT_FALSE(check_jacobian(a, n, 1.0).ok);
   // Relative for large entries: 1e6 vs 1e6 + 0.1 passes at 1e-6.
-  EXPECT_TRUE(check_jacobian(Mat3(1e6 * Mat3::Identity()),
-                             Mat3((1e6 + 0.1) * Mat3::Identity()), 1e-6)
-                  .ok);
+  EXPECT_TRUE(
+      check_jacobian(Mat3(1e6 * Mat3::Identity()), Mat3((1e6 + 0.1) * Mat3::Identity()), 1e-6).ok);
 }
 
 }  // namespace

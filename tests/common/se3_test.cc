@@ -84,9 +84,9 @@ TEST(Se3, ActJacobiansNumeric) {
     Eigen::Matrix<double, 3, 6> J_T;
     Mat3 J_p;
     EXPECT_LT((T.act(p, &J_T, &J_p) - T * p).norm(), 1e-14);
-    auto c = check_jacobian(
-        J_T, numeric_jacobian_manifold<6>([&](const Transform& x) { return x * p; }, T, se3_plus,
-                                          euclidean_minus));
+    auto c =
+        check_jacobian(J_T, numeric_jacobian_manifold<6>([&](const Transform& x) { return x * p; },
+                                                         T, se3_plus, euclidean_minus));
     EXPECT_TRUE(c.ok) << c.message;
     c = check_jacobian(J_p, numeric_jacobian([&](const Vec3& x) { return T * x; }, p));
     EXPECT_TRUE(c.ok) << c.message;

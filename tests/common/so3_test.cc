@@ -42,7 +42,7 @@ std::vector<Quat> sample_quats() {
     qs.push_back(Quat(-exp_quat(w).coeffs()));  // near -1 for small w
   }
   qs.push_back(Quat(-1, 0, 0, 0));
-  qs.push_back(Quat(0, 1, 0, 0));  // pi about x
+  qs.push_back(Quat(0, 1, 0, 0));   // pi about x
   qs.push_back(Quat(0, 0, 0, -1));  // pi about -z
   return qs;
 }
@@ -64,7 +64,8 @@ TEST(So3, ExpKnownValues) {
   EXPECT_NEAR(q.w(), std::sqrt(0.5), 1e-15);
   EXPECT_NEAR(q.z(), std::sqrt(0.5), 1e-15);
   EXPECT_EQ(exp_quat(Vec3::Zero()).coeffs(), Quat::Identity().coeffs());
-  EXPECT_TRUE(exp_mat(Vec3(kPi, 0, 0)).isApprox(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), 1e-15));
+  EXPECT_TRUE(exp_mat(Vec3(kPi, 0, 0))
+                  .isApprox(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), 1e-15));
 }
 
 TEST(So3, ExpMatrixMatchesQuaternion) {
@@ -78,7 +79,8 @@ TEST(So3, LogOfExpIsIdentityBelowPi) {
   // Relative accuracy of a few eps at every angle, including 1e-9 and pi - 1e-9.
   for (const Vec3& w : sample_rotation_vectors()) {
     const double tol = 1.5e-15 * w.norm();
-    EXPECT_LE((log(exp_quat(w)) - w).norm(), tol) << "w = " << w.transpose() << " |w| = " << w.norm();
+    EXPECT_LE((log(exp_quat(w)) - w).norm(), tol)
+        << "w = " << w.transpose() << " |w| = " << w.norm();
     EXPECT_LE((log(exp_mat(w)) - w).norm(), tol) << "matrix, w = " << w.transpose();
   }
 }
@@ -102,7 +104,8 @@ TEST(So3, ExpOfLogIsIdentity) {
 }
 
 TEST(So3, LogAtPiHasAnglePi) {
-  for (const Vec3& axis : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3(1, 1, 1).normalized())}) {
+  for (const Vec3& axis :
+       {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3(1, 1, 1).normalized())}) {
     const Quat q(Eigen::AngleAxisd(kPi, axis));
     const Vec3 w = log(q);
     EXPECT_NEAR(w.norm(), kPi, 1e-15);
@@ -196,8 +199,8 @@ TEST(So3, LeftJacobianNumeric) {
   // Exp(w + dw) = Exp(Jl(w) dw) Exp(w): left perturbation of the result.
   for (const Vec3& w : sample_rotation_vectors()) {
     const Quat q0 = exp_quat(w);
-    const auto num = numeric_jacobian(
-        [&](const Vec3& v) { return log(exp_quat(v) * q0.conjugate()); }, w);
+    const auto num =
+        numeric_jacobian([&](const Vec3& v) { return log(exp_quat(v) * q0.conjugate()); }, w);
     const auto c = check_jacobian(left_jacobian(w), num, 1e-7);
     EXPECT_TRUE(c.ok) << "w = " << w.transpose() << "\n" << c.message;
   }
@@ -210,8 +213,8 @@ TEST(So3, LogJacobianNumeric) {
     Mat3 J_q, J_R;
     log(q, &J_q);
     log(q.toRotationMatrix(), &J_R);
-    const auto num = numeric_jacobian_manifold<3>([](const Quat& x) { return log(x); }, q,
-                                                  so3_plus, euclidean_minus);
+    const auto num = numeric_jacobian_manifold<3>([](const Quat& x) { return log(x); }, q, so3_plus,
+                                                  euclidean_minus);
     auto c = check_jacobian(J_q, num, 1e-6);
     EXPECT_TRUE(c.ok) << "w = " << w.transpose() << "\n" << c.message;
     c = check_jacobian(J_R, num, 1e-6);
@@ -272,9 +275,9 @@ TEST(So3, RotateJacobiansNumeric) {
     const Vec3 v = random_rotation_vector(rng, 5.0);
     Mat3 JR, Jv;
     EXPECT_LT((rotate(q, v, &JR, &Jv) - q.normalized() * v).norm(), 1e-14);
-    auto c = check_jacobian(
-        JR, numeric_jacobian_manifold<3>([&](const Quat& x) { return rotate(x, v); }, q, so3_plus,
-                                         euclidean_minus));
+    auto c =
+        check_jacobian(JR, numeric_jacobian_manifold<3>([&](const Quat& x) { return rotate(x, v); },
+                                                        q, so3_plus, euclidean_minus));
     EXPECT_TRUE(c.ok) << c.message;
     c = check_jacobian(Jv, numeric_jacobian([&](const Vec3& x) { return rotate(q, x); }, v));
     EXPECT_TRUE(c.ok) << c.message;
@@ -284,7 +287,8 @@ TEST(So3, RotateJacobiansNumeric) {
         JR, numeric_jacobian_manifold<3>([&](const Quat& x) { return rotate_inverse(x, v); }, q,
                                          so3_plus, euclidean_minus));
     EXPECT_TRUE(c.ok) << c.message;
-    c = check_jacobian(Jv, numeric_jacobian([&](const Vec3& x) { return rotate_inverse(q, x); }, v));
+    c = check_jacobian(Jv,
+                       numeric_jacobian([&](const Vec3& x) { return rotate_inverse(q, x); }, v));
     EXPECT_TRUE(c.ok) << c.message;
   }
 }
@@ -312,10 +316,10 @@ TEST(So3, WxyzOrderAtBoundaries) {
 
 TEST(So3, EulerKnownValues) {
   const EulerZyx e{0.1, -0.2, 0.3};
-  const Mat3 expected = (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) *
-                         Eigen::AngleAxisd(-0.2, Vec3::UnitY()) *
-                         Eigen::AngleAxisd(0.1, Vec3::UnitX()))
-                            .toRotationMatrix();
+  const Mat3 expected =
+      (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(-0.2, Vec3::UnitY()) *
+       Eigen::AngleAxisd(0.1, Vec3::UnitX()))
+          .toRotationMatrix();
   EXPECT_LT((mat_from_euler(e) - expected).norm(), 1e-15);
   const EulerZyx yaw_only = euler_from_quat(exp_quat(Vec3(0, 0, 2.0)));
   EXPECT_NEAR(yaw_only.yaw_rad, 2.0, 1e-15);
