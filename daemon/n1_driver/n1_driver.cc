@@ -141,7 +141,12 @@ struct N1Driver::Impl {
   std::deque<int64_t> broadcast_times_ns;
   std::deque<int64_t> setpoint_times_ns;
 
-  std::string detail;  // the last event, for the status text
+  std::string detail;      // the last event, for the status text
+  std::string last_error;  // the last event that was an error
+  void error(std::string text) {
+    detail = text;
+    last_error = std::move(text);
+  }
 
   const n1::Aes256Ecb* active_cipher() const { return cipher_active ? cipher.get() : nullptr; }
 };
@@ -218,7 +223,7 @@ void N1Driver::on_bytes(std::span<const uint8_t> bytes) {
       return;
     }
     if (*id == n1::cmd::kBroadcast) {
-      handle_broadcast(*plain, now);
+      handle_broadcast(*plain, frame.header.seq, now);
     } else if (*id == n1::cmd::kControlAuthorityLost) {
       handle_authority_lost(now);
     } else {
@@ -241,7 +246,7 @@ void N1Driver::on_bytes(std::span<const uint8_t> bytes) {
   deliver_task_results();
 }
 
-void N1Driver::handle_broadcast(std::span<const uint8_t> data, int64_t now) {
+void N1Driver::handle_broadcast(std::span<const uint8_t> data, uint16_t seq, int64_t now) {
   Impl& m = *impl_;
   ++health_.broadcasts;
   m.last_broadcast_ns = now;
@@ -250,13 +255,14 @@ void N1Driver::handle_broadcast(std::span<const uint8_t> data, int64_t now) {
   auto decoded = n1::decode_broadcast(data, *m.layout);
   if (!decoded) {
     ++health_.undecodable_frames;
-    m.detail = "broadcast: " + decoded.message();
+    m.error("broadcast: " + decoded.message());
     return;
   }
   const n1::Broadcast& b = *decoded;
   N1Telemetry& t = telemetry_;
   t.stamp_ns = now;
   t.presence = b.presence();
+  t.broadcast_seq = seq;
   ++t.sequence;
   if (b.time) {
     const uint32_t ticks = b.time->ticks_400hz;
@@ -356,7 +362,7 @@ void N1Driver::handle_authority_lost(int64_t now) {
   set_authority(status_, AuthorityState::kLost, now);
   m.next_authority_ns = now + options_.authority_retry_period_ns;
   m.mode_f_returned = false;
-  m.detail = "control authority lost (02/01 from the autopilot)";
+  m.error("control authority lost (02/01 from the autopilot)");
   refresh_status_text();
 }
 
@@ -398,7 +404,7 @@ void N1Driver::lose_link(int64_t now, const std::string& why) {
   m.last_ticks.reset();
   m.next_setpoint_ns = -1;
   m.reacquire_at_ns = now + options_.reacquire_delay_ns;
-  m.detail = "link lost: " + why;
+  m.error("link lost: " + why);
   enter_link(LinkState::kDisconnected, now);
 }
 
@@ -419,7 +425,7 @@ void N1Driver::step_link(int64_t now) {
       auto r = m.sender.request(data.bytes(), {options_.version_timeout_ns, options_.version_sends},
                                 [this, epoch](const n1::SendOutcome& o) { on_version_reply(o, epoch); });
       if (r) m.handshake_in_flight = true;
-      else m.detail = "get version: " + r.message();
+      else m.error("get version: " + r.message());
       return;
     }
 
@@ -434,7 +440,7 @@ void N1Driver::step_link(int64_t now) {
       auto r = m.sender.request(data.bytes(), {options_.activation_timeout_ns, options_.activation_sends},
                                 [this, epoch](const n1::SendOutcome& o) { on_activation_reply(o, epoch); });
       if (r) m.handshake_in_flight = true;
-      else m.detail = "activate: " + r.message();
+      else m.error("activate: " + r.message());
       return;
     }
 
@@ -455,7 +461,7 @@ void N1Driver::step_link(int64_t now) {
       auto r = m.sender.request(data.bytes(), {options_.frequency_timeout_ns, options_.frequency_sends},
                                 [this, epoch](const n1::SendOutcome& o) { on_frequency_reply(o, epoch); });
       if (r) m.handshake_in_flight = true;
-      else m.detail = "set broadcast frequency: " + r.message();
+      else m.error("set broadcast frequency: " + r.message());
       return;
     }
 
@@ -475,20 +481,20 @@ void N1Driver::on_version_reply(const n1::SendOutcome& o, uint64_t epoch) {
   m.handshake_in_flight = false;
   if (!o.acked()) {
     m.next_handshake_ns = o.t_ns + options_.handshake_retry_period_ns;
-    m.detail = "get version: no answer after " + std::to_string(o.sends) + " sends";
+    m.error("get version: no answer after " + std::to_string(o.sends) + " sends");
     refresh_status_text();
     return;
   }
   auto reply = n1::decode<n1::VersionReply>(o.ack_data);
   std::optional<n1::BroadcastLayout> layout;
   if (!reply) {
-    m.detail = "get version: bad reply: " + reply.message();
+    m.error("get version: bad reply: " + reply.message());
   } else if (reply->ack_code != n1::kAckSuccess) {
-    m.detail = "get version: ack code " + code_hex(reply->ack_code);
+    m.error("get version: ack code " + code_hex(reply->ack_code));
   } else {
     auto l = n1::layout_from_version_name(reply->version_name);
     if (!l) {
-      m.detail = "unsupported autopilot '" + reply->version_name + "': " + l.message();
+      m.error("unsupported autopilot '" + reply->version_name + "': " + l.message());
     } else {
       layout = *l;
     }
@@ -514,7 +520,7 @@ void N1Driver::on_activation_reply(const n1::SendOutcome& o, uint64_t epoch) {
   m.handshake_in_flight = false;
   if (!o.acked()) {
     m.next_handshake_ns = o.t_ns + options_.handshake_retry_period_ns;
-    m.detail = "activate: no answer after " + std::to_string(o.sends) + " sends";
+    m.error("activate: no answer after " + std::to_string(o.sends) + " sends");
     refresh_status_text();
     return;
   }
@@ -522,15 +528,15 @@ void N1Driver::on_activation_reply(const n1::SendOutcome& o, uint64_t epoch) {
   if (!reply) {
     ++health_.undecodable_frames;
     m.next_handshake_ns = o.t_ns + options_.handshake_retry_period_ns;
-    m.detail = "activate: bad reply: " + reply.message();
+    m.error("activate: bad reply: " + reply.message());
     refresh_status_text();
     return;
   }
   status_.activation_code = reply->code;
   if (reply->code != static_cast<uint16_t>(n1::ActivationCode::kSuccess)) {
     m.next_handshake_ns = o.t_ns + options_.activation_retry_period_ns;
-    m.detail = "activation refused: code " + activation_code_text(reply->code) + "; retrying every " +
-               std::to_string(options_.activation_retry_period_ns / time::kNsPerMs) + " ms";
+    m.error("activation refused: code " + activation_code_text(reply->code) + "; retrying every " +
+               std::to_string(options_.activation_retry_period_ns / time::kNsPerMs) + " ms");
     refresh_status_text();
     return;
   }
@@ -548,15 +554,15 @@ void N1Driver::on_frequency_reply(const n1::SendOutcome& o, uint64_t epoch) {
   m.handshake_in_flight = false;
   if (!o.acked()) {
     m.next_handshake_ns = o.t_ns + options_.handshake_retry_period_ns;
-    m.detail = "set broadcast frequency: no answer after " + std::to_string(o.sends) + " sends";
+    m.error("set broadcast frequency: no answer after " + std::to_string(o.sends) + " sends");
     refresh_status_text();
     return;
   }
   auto reply = n1::decode<n1::CodeReply>(o.ack_data);
   if (!reply || reply->code != n1::kAckSuccess) {
     m.next_handshake_ns = o.t_ns + options_.handshake_retry_period_ns;
-    m.detail = reply ? "set broadcast frequency: ack code " + code_hex(reply->code)
-                     : "set broadcast frequency: bad reply: " + reply.message();
+    m.error(reply ? "set broadcast frequency: ack code " + code_hex(reply->code)
+                     : "set broadcast frequency: bad reply: " + reply.message());
     refresh_status_text();
     return;
   }
@@ -579,7 +585,7 @@ void N1Driver::send_authority_request(bool obtain, int64_t now) {
   if (r) {
     m.authority_in_flight = true;
   } else {
-    m.detail = std::string(obtain ? "obtain" : "release") + " control: " + r.message();
+    m.error(std::string(obtain ? "obtain" : "release") + " control: " + r.message());
     m.next_authority_ns = now + options_.authority_retry_period_ns;
   }
 }
@@ -625,7 +631,7 @@ void N1Driver::step_authority(int64_t now) {
         ++health_.authority_losses;
         set_authority(status_, AuthorityState::kLost, now);
         m.next_authority_ns = now + options_.authority_retry_period_ns;
-        m.detail = "control authority lost: the broadcast's control device is " + std::to_string(t.control_device);
+        m.error("control authority lost: the broadcast's control device is " + std::to_string(t.control_device));
         refresh_status_text();
       }
       break;
@@ -648,7 +654,7 @@ void N1Driver::on_authority_reply(const n1::SendOutcome& o, uint64_t epoch, bool
   const int64_t now = o.t_ns;
   const char* what = obtain ? "obtain control" : "release control";
   if (!o.acked()) {
-    m.detail = std::string(what) + ": no answer after " + std::to_string(o.sends) + " sends";
+    m.error(std::string(what) + ": no answer after " + std::to_string(o.sends) + " sends");
     set_authority(status_, obtain ? AuthorityState::kNoAuthority : AuthorityState::kNoAuthority, now);
     m.next_authority_ns = now + options_.authority_retry_period_ns;
     refresh_status_text();
@@ -657,7 +663,7 @@ void N1Driver::on_authority_reply(const n1::SendOutcome& o, uint64_t epoch, bool
   auto reply = n1::decode<n1::CodeReply>(o.ack_data);
   if (!reply) {
     ++health_.undecodable_frames;
-    m.detail = std::string(what) + ": bad reply: " + reply.message();
+    m.error(std::string(what) + ": bad reply: " + reply.message());
     set_authority(status_, AuthorityState::kNoAuthority, now);
     m.next_authority_ns = now + options_.authority_retry_period_ns;
     refresh_status_text();
@@ -702,19 +708,19 @@ void N1Driver::on_authority_reply(const n1::SendOutcome& o, uint64_t epoch, bool
       } else {
         set_authority(status_, AuthorityState::kNoAuthority, now);
         m.next_authority_ns = now + options_.authority_retry_period_ns;
-        m.detail = "obtain control: still in progress after " + std::to_string(m.in_progress_replies - 1) +
-                   " requests; retrying later";
+        m.error("obtain control: still in progress after " + std::to_string(m.in_progress_replies - 1) +
+                   " requests; retrying later");
       }
       break;
     case n1::AuthorityCode::kRefused:
       set_authority(status_, AuthorityState::kRefused, now);
       m.next_authority_ns = now + options_.authority_retry_period_ns;
-      m.detail = "obtain control refused: the remote's mode switch is not in F (or API control is disabled)";
+      m.error("obtain control refused: the remote's mode switch is not in F (or API control is disabled)");
       break;
     default:
       set_authority(status_, AuthorityState::kNoAuthority, now);
       m.next_authority_ns = now + options_.authority_retry_period_ns;
-      m.detail = "obtain control: unexpected code " + code_hex(reply->code);
+      m.error("obtain control: unexpected code " + code_hex(reply->code));
       break;
   }
   if (!m.want_control && status_.authority == AuthorityState::kRequesting) {
@@ -834,10 +840,11 @@ void N1Driver::step_setpoints(int64_t now, std::vector<uint8_t>& out) {
   // Movement control goes on session 0 (no ACK); encrypted when the link is.
   auto frame = m.sender.encode_unreliable(data.bytes());
   if (!frame) {
-    m.detail = "movement control: " + frame.message();
+    m.error("movement control: " + frame.message());
     return;
   }
   out.insert(out.end(), frame->begin(), frame->end());
+  ++health_.frames_sent;
   ++health_.setpoints_sent;
   if (clamped.any()) ++health_.setpoints_clamped;
   m.setpoint_times_ns.push_back(now);
@@ -914,8 +921,14 @@ std::vector<uint8_t> N1Driver::tick(int64_t now_ns) {
   std::vector<uint8_t> out;
   step_link(now_ns);
   step_authority(now_ns);
-  for (const n1::Bytes& frame : m.sender.tick(now_ns)) out.insert(out.end(), frame.begin(), frame.end());
-  for (const n1::Bytes& ack : m.pending_acks) out.insert(out.end(), ack.begin(), ack.end());
+  for (const n1::Bytes& frame : m.sender.tick(now_ns)) {
+    out.insert(out.end(), frame.begin(), frame.end());
+    ++health_.frames_sent;
+  }
+  for (const n1::Bytes& ack : m.pending_acks) {
+    out.insert(out.end(), ack.begin(), ack.end());
+    ++health_.frames_sent;
+  }
   m.pending_acks.clear();
   step_setpoints(now_ns, out);
   health_.tx_bytes += out.size();
@@ -968,6 +981,7 @@ void N1Driver::refresh_status_text() {
   }
   if (!m.detail.empty()) text += ": " + m.detail;
   status_.text = std::move(text);
+  status_.last_error = m.last_error;
 }
 
 }  // namespace kestrel::daemon

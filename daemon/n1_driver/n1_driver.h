@@ -84,6 +84,7 @@ struct N1Telemetry {
   int64_t stamp_ns = 0;          // receive time of the last broadcast (driver clock) [ns]
   uint16_t presence = 0;         // items present in the last broadcast
   uint64_t sequence = 0;         // broadcasts decoded so far
+  uint16_t broadcast_seq = 0;    // SEQ of the last broadcast frame
 
   bool time_valid = false;
   uint32_t ticks_400hz = 0;      // autopilot time, ticks of 1/400 s
@@ -144,6 +145,7 @@ struct N1LinkHealth {
   double broadcast_rate_hz = 0.0;
   double setpoint_rate_hz = 0.0;      // movement-control frames sent
   uint64_t frames_ok = 0;             // valid frames decoded
+  uint64_t frames_sent = 0;           // frames returned by tick() (requests, resends, ACKs, setpoints)
   uint64_t broadcasts = 0;
   uint64_t crc16_errors = 0;
   uint64_t crc32_errors = 0;
@@ -170,7 +172,9 @@ struct N1LinkHealth {
 struct N1Status {
   LinkState link = LinkState::kDisconnected;
   AuthorityState authority = AuthorityState::kNoAuthority;
-  std::string text;                   // one line, e.g. "streaming, in control" or the last error
+  std::string text;                   // one line: state and the last event, e.g.
+                                      // "streaming, in_control: in control"
+  std::string last_error;             // the last error event (refusal, timeout, loss); "" if none
   std::string version_name;           // from the version reply
   uint32_t firmware_version = 0;      // parsed from it
   std::string layout;                 // broadcast layout in use
@@ -232,7 +236,7 @@ class N1Driver {
 
  private:
   struct Impl;
-  void handle_broadcast(std::span<const uint8_t> data, int64_t now);
+  void handle_broadcast(std::span<const uint8_t> data, uint16_t seq, int64_t now);
   void handle_authority_lost(int64_t now);
   void enter_link(LinkState s, int64_t now);
   void enter_streaming(int64_t now);

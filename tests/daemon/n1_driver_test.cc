@@ -140,6 +140,7 @@ TEST_F(N1DriverTest, ActivationRefusedWithCode3IsReportedAndRetried) {
   const std::string text = driver->status().text;
   EXPECT_NE(text.find("activation refused: code 3"), std::string::npos) << text;
   EXPECT_NE(text.find("DJI app"), std::string::npos) << text;
+  EXPECT_NE(driver->status().last_error.find("code 3"), std::string::npos);
 
   // Retried every activation_retry_period_ns (2 s); the third attempt succeeds.
   run_for(1'500 * kMs);
@@ -466,6 +467,7 @@ TEST_F(N1DriverTest, LinkHealthWithGarbageAndGaps) {
   EXPECT_LE(h.last_broadcast_age_ns, 20 * kMs);
   EXPECT_GT(h.rx_bytes, 0u);
   EXPECT_GT(h.tx_bytes, 0u);
+  EXPECT_EQ(h.frames_sent, peer.frames.size());
 }
 
 TEST_F(N1DriverTest, EncryptedLinkAfterActivation) {
