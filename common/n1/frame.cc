@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "common/n1/aes.h"
@@ -148,7 +149,7 @@ Status DecoderOptions::validate() const {
 }
 
 StreamDecoder::StreamDecoder(DecoderOptions options) : options_(options) {
-  if (!options_.validate()) options_.max_frame_len = kMaxFrameLen;
+  if (auto s = options_.validate(); !s) throw std::invalid_argument(s.message());
 }
 
 std::vector<Frame> StreamDecoder::feed(std::span<const uint8_t> bytes) {

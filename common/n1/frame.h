@@ -130,6 +130,7 @@ struct DecoderStats {
 /// Memory is one frame buffer of max_frame_len bytes; it never blocks and never allocates in feed().
 class StreamDecoder {
  public:
+  /// Throws std::invalid_argument when options.validate() fails.
   explicit StreamDecoder(DecoderOptions options = {});
 
   /// Feeds bytes; calls on_frame(const FrameView&) for each valid frame. The view points into the

@@ -184,6 +184,7 @@ TEST(N1StreamDecoder, OversizeFramesSkippedWithEthForkLimit) {
   EXPECT_EQ(full.stats.oversize_frames, 0u);
   EXPECT_FALSE(DecoderOptions{5}.validate());
   EXPECT_FALSE(DecoderOptions{2000}.validate());
+  EXPECT_THROW(StreamDecoder(DecoderOptions{2000}), std::invalid_argument);
 }
 
 TEST(N1StreamDecoder, InvalidHeaderWithGoodCrcIsCounted) {
