@@ -1,6 +1,6 @@
 #include "sim/vehicle/scenario.h"
 
-#include <yaml-cpp/yaml.h>
+#include "common/config/config.h"
 
 #include <algorithm>
 #include <cctype>
@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -232,148 +233,66 @@ class YamlWriter {
   int indent_;
 };
 
-// ---- YAML loader ----
-int line_of(const YAML::Node& node) { return node.Mark().line >= 0 ? node.Mark().line + 1 : 0; }
+// ---- Loader over common/config (file:line:column: key.path: what) ----
+const config::EnumNames<ModeSwitch> kModeNames = {
+    {"F", ModeSwitch::kF}, {"P", ModeSwitch::kP}, {"A", ModeSwitch::kA}};
 
-class YamlLoader {
+class ConfigLoader {
  public:
-  YamlLoader(YAML::Node node, std::string file, std::string prefix, bool required)
-      : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)),
-        required_(required) {}
+  // A missing key is remembered and reported only after the unknown keys of the whole file, so
+  // that a misspelt key reads as "unknown key" rather than as the key it should have been.
+  struct Pending {
+    std::optional<config::Error> missing;
+  };
+  ConfigLoader(config::Reader r, bool required, Pending& pending)
+      : r_(std::move(r)), required_(required), pending_(pending) {}
 
   void number(const char* key, double& out, double lo, double hi) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    double x = 0.0;
-    if (!n.IsScalar() || !YAML::convert<double>::decode(n, x) || is_bool_word(n)) {
-      fail(n, key, "expected a number, got " + describe(n));
-    }
-    if (!(x >= lo && x <= hi)) {
-      fail(n, key, "value " + n.Scalar() + " is out of range [" + fmt_number(lo) + ", " +
-                       fmt_number(hi) + "]");
-    }
-    out = x;
+    if (present(key)) out = r_.required<double>(key, config::Range{lo, hi});
   }
   template <class I>
   void integer(const char* key, I& out, int64_t lo, int64_t hi) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    int64_t x = 0;
-    if (!n.IsScalar() || !YAML::convert<int64_t>::decode(n, x)) {
-      fail(n, key, "expected an integer, got " + describe(n));
+    if (present(key)) {
+      out = r_.required<I>(key, config::Range{static_cast<double>(lo), static_cast<double>(hi)});
     }
-    if (x < lo || x > hi) {
-      fail(n, key, "value " + n.Scalar() + " is out of range [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
-    }
-    out = static_cast<I>(x);
   }
   void vec3(const char* key, Eigen::Vector3d& out, double lo, double hi) {
-    vec(key, out.data(), 3, lo, hi);
+    if (present(key)) out = r_.required<Eigen::Vector3d>(key, config::Range{lo, hi});
   }
   void vec2(const char* key, Eigen::Vector2d& out, double lo, double hi) {
-    vec(key, out.data(), 2, lo, hi);
+    if (present(key)) out = r_.required<Eigen::Vector2d>(key, config::Range{lo, hi});
   }
   void boolean(const char* key, bool& out) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    bool b = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) {
-      fail(n, key, "expected true or false, got " + describe(n));
-    }
-    out = b;
+    if (present(key)) out = r_.required<bool>(key);
   }
   void mode(const char* key, ModeSwitch& out) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    try {
-      if (!n.IsScalar()) throw std::invalid_argument("");
-      out = parse_mode_switch(n.Scalar());
-    } catch (const std::invalid_argument&) {
-      fail(n, key, "expected F, P or A, got " + describe(n));
-    }
+    if (present(key)) out = r_.required_enum<ModeSwitch>(key, kModeNames);
   }
   void text(const char* key, std::string& out) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    if (!n.IsScalar()) fail(n, key, "expected a string, got " + describe(n));
-    out = n.Scalar();
+    if (present(key)) out = r_.required<std::string>(key);
   }
   template <class F>
   void section(const char* key, F&& f) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    if (!n.IsMap()) fail(n, key, "expected a mapping of keys, got " + describe(n));
-    YamlLoader sub(n, file_, prefix_ + key + ".", required_);
-    f(sub);
-    sub.finish();
-  }
-  /// Unknown keys are errors; then the first missing key (a misspelt key reads as unknown).
-  void finish() const {
-    for (const auto& kv : node_) {
-      const std::string k = kv.first.Scalar();
-      if (!seen_.count(k)) fail(kv.first, k.c_str(), "unknown key");
+    if (!present(key)) {
+      if (!required_) return;
+      // Missing section in a full file: still read it (empty) so that its keys are reported.
     }
-    if (!missing_.empty()) fail(node_, missing_.c_str(), "missing key");
+    ConfigLoader sub(r_.optional_child(key), required_, pending_);
+    f(sub);
   }
-  bool has(const char* key) const { return node_[key].IsDefined(); }
-  void mark_seen(const char* key) { seen_.insert(key); }
+  bool has(const char* key) const { return r_.has(key); }
   void set_required(bool required) { required_ = required; }
-  const std::string& file() const { return file_; }
-  [[noreturn]] void fail(const YAML::Node& at, const char* key, const std::string& what) const {
-    throw ScenarioError(file_ + ":" + std::to_string(line_of(at)) + ": " + prefix_ + key + ": " +
-                        what);
-  }
-  const YAML::Node& node() const { return node_; }
+  config::Reader& reader() { return r_; }
 
  private:
-  bool get(const char* key, YAML::Node& out) {
-    seen_.insert(key);
-    const YAML::Node n = node_[key];
-    if (!n.IsDefined()) {
-      if (required_ && missing_.empty()) missing_ = key;
-      return false;
-    }
-    if (n.IsNull()) fail(n, key, "missing value");
-    out = n;
-    return true;
+  bool present(const char* key) {
+    if (r_.has(key)) return true;
+    if (required_ && !pending_.missing) pending_.missing = r_.error(key, "missing key");
+    return false;
   }
-  static bool is_bool_word(const YAML::Node& n) {
-    bool b;
-    return YAML::convert<bool>::decode(n, b);
-  }
-  static std::string describe(const YAML::Node& n) {
-    if (n.IsSequence()) return "a list";
-    if (n.IsMap()) return "a mapping";
-    if (n.IsNull()) return "nothing";
-    return "'" + n.Scalar() + "'";
-  }
-  void vec(const char* key, double* out, int size, double lo, double hi) {
-    YAML::Node n;
-    if (!get(key, n)) return;
-    if (!n.IsSequence() || static_cast<int>(n.size()) != size) {
-      fail(n, key, "expected a list of " + std::to_string(size) + " numbers, got " + describe(n));
-    }
-    for (int i = 0; i < size; ++i) {
-      const YAML::Node e = n[static_cast<size_t>(i)];
-      double x = 0.0;
-      if (!e.IsScalar() || !YAML::convert<double>::decode(e, x) || is_bool_word(e)) {
-        fail(e, key, "element " + std::to_string(i) + ": expected a number, got " + describe(e));
-      }
-      if (!(x >= lo && x <= hi)) {
-        fail(e, key, "element " + std::to_string(i) + ": value " + e.Scalar() +
-                         " is out of range [" + fmt_number(lo) + ", " + fmt_number(hi) + "]");
-      }
-      out[i] = x;
-    }
-  }
-
-  YAML::Node node_;
-  std::string file_;
-  std::string prefix_;
+  config::Reader r_;
   bool required_;
-  std::set<std::string> seen_;
-  std::string missing_;  // the first required key not found (reported by finish())
+  Pending& pending_;
 };
 
 template <class S, class V>
@@ -386,21 +305,17 @@ void visit_scenario_sections(S& s, V& v) {
   v.section("n1", [&](V& x) { visit_n1(s.n1, x); });
 }
 
-void load_wind(YamlLoader& top, WindParams& wind) {
-  if (!top.has("wind")) {
-    top.mark_seen("wind");
-    top.section("wind", [](YamlLoader&) {});  // reports "missing key" when required
-    return;
-  }
-  top.section("wind", [&](YamlLoader& w) {
+void load_wind(ConfigLoader& top, WindParams& wind) {
+  top.section("wind", [&](ConfigLoader& w) {
     std::string preset = wind.preset;
+    const bool preset_given = w.has("preset");
     w.text("preset", preset);  // required in a full file; an overlay may keep the base's
     if (!kWindPresets.count(preset)) {
-      w.fail(w.node()["preset"], "preset",
-             "unknown preset '" + preset + "' (none, calm, fan, outdoor or custom)");
+      throw w.reader().error("preset", "unknown preset '" + preset +
+                                           "' (none, calm, fan, outdoor or custom)");
     }
     if (preset != "custom") {
-      if (w.has("preset")) wind = wind_preset(preset);
+      if (preset_given) wind = wind_preset(preset);
       w.set_required(false);  // a preset's values may be overridden one by one
     }
     wind.preset = preset;
@@ -409,46 +324,41 @@ void load_wind(YamlLoader& top, WindParams& wind) {
 }
 
 Scenario load_file(const std::string& path, int depth) {
-  if (depth > 8) throw ScenarioError(path + ":1: extends: chain deeper than 8 files (a cycle?)");
-  YAML::Node root;
+  if (depth > 8) throw ScenarioError(path + ": extends: chain deeper than 8 files (a cycle?)");
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError(path + ":0: cannot open the scenario file");
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax: " + e.msg);
-  }
-  if (!root.IsMap()) throw ScenarioError(path + ":1: expected a mapping of keys at the top level");
-
-  Scenario s;
-  bool required = true;
-  YamlLoader top(root, path, "", true);
-  if (top.has("extends")) {
-    std::string base;
-    top.set_required(false);
-    top.text("extends", base);
-    const std::filesystem::path base_path =
-        std::filesystem::path(path).parent_path() / std::filesystem::path(base);
-    try {
-      s = load_file(base_path.string(), depth + 1);
-    } catch (const ScenarioError& e) {
-      top.fail(root["extends"], "extends", std::string("in the base file: ") + e.what());
+    const config::Node root = config::load_file(path);
+    config::Reader r = root.reader();
+    Scenario s;
+    bool required = true;
+    if (r.has("extends")) {
+      const std::string base = r.required<std::string>("extends");
+      const std::filesystem::path base_path =
+          std::filesystem::path(path).parent_path() / std::filesystem::path(base);
+      try {
+        s = load_file(base_path.string(), depth + 1);
+      } catch (const ScenarioError& e) {
+        throw r.error("extends", std::string("in the base file: ") + e.what());
+      }
+      required = false;
     }
-    required = false;
+    ConfigLoader::Pending pending;
+    ConfigLoader top(r, required, pending);
+    s.source_file = path;
+    top.text("name", s.name);
+    top.integer("seed", s.seed, 0, INT64_MAX);
+    visit_scenario_sections(s, top);
+    load_wind(top, s.wind);
+    r.finish();
+    if (pending.missing) throw *pending.missing;
+    try {
+      s.validate();
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(path + ":1: " + e.what());
+    }
+    return s;
+  } catch (const config::Error& e) {
+    throw ScenarioError(e.what());
   }
-  top.set_required(required);
-  s.source_file = path;
-  top.text("name", s.name);
-  top.integer("seed", s.seed, 0, INT64_MAX);
-  visit_scenario_sections(s, top);
-  load_wind(top, s.wind);
-  top.finish();
-  try {
-    s.validate();
-  } catch (const std::invalid_argument& e) {
-    throw ScenarioError(path + ":1: " + e.what());
-  }
-  return s;
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ void BM_VehicleStep(benchmark::State& state) {
   }
   state.counters["real_time_factor"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_VehicleStep)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VehicleStep)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LockstepVehicle(benchmark::State& state) {
   const std::string path = "/dev/shm/kestrel-bench-" + std::to_string(getpid()) + ".lockstep";

@@ -69,49 +69,51 @@ TEST(Scenario, EffectiveConfigurationRoundTrips) {
   EXPECT_EQ(a.to_yaml(), b.to_yaml());
 }
 
+// Checks "FILE:LINE:COLUMN: KEY: ...DETAIL..." (common/config's format).
+void expect_error(const std::string& path, int line, const std::string& key, const std::string& detail) {
+  const std::string e = error_of(path);
+  EXPECT_EQ(e.rfind(path + ":" + std::to_string(line) + ":", 0), 0u) << e;
+  EXPECT_NE(e.find(": " + key + ": "), std::string::npos) << e;
+  EXPECT_NE(e.find(detail), std::string::npos) << e;
+}
+
 TEST(Scenario, UnknownKeyNamesFileLineAndKey) {
+  // A misspelt key is reported as unknown (not as the missing key it should have been).
   const std::string text = replaced(full_yaml(), "  mass_kg: 3.62", "  mass: 3.62");
   const std::string path = write_temp("unknown.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "  mass:")) +
-                                ": vehicle.mass: unknown key");
+  expect_error(path, line_of(text, "  mass:"), "vehicle.mass", "unknown key");
 }
 
 TEST(Scenario, MissingKeyNamesFileLineAndKey) {
   const std::string text = replaced(full_yaml(), "    damping: 0.62\n", "");
   const std::string path = write_temp("missing.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "    natural_frequency")) +
-                                ": vehicle.attitude.damping: missing key");
+  expect_error(path, line_of(text, "  attitude:"), "vehicle.attitude.damping", "missing key");
+  const std::string no_section = write_temp("missing2.yaml", full_yaml().substr(0, full_yaml().find("wind:")));
+  expect_error(no_section, 1, "wind", "missing key");
 }
 
 TEST(Scenario, WrongTypeNamesFileLineAndKey) {
   std::string text = replaced(full_yaml(), "  mass_kg: 3.62", "  mass_kg: heavy");
   std::string path = write_temp("type.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "mass_kg")) +
-                                ": vehicle.mass_kg: expected a number, got 'heavy'");
+  expect_error(path, line_of(text, "mass_kg"), "vehicle.mass_kg", "expected a number, got 'heavy'");
   text = replaced(full_yaml(), "    enabled: true", "    enabled: 3");
   path = write_temp("type2.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "enabled: 3")) +
-                                ": quirks.auto_trim.enabled: expected true or false, got '3'");
+  expect_error(path, line_of(text, "enabled: 3"), "quirks.auto_trim.enabled", "expected true or false");
   text = replaced(full_yaml(), "  position_w_m: [0.0, 0.0, 0.0]", "  position_w_m: [0.0, 0.0]");
   path = write_temp("type3.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "  position_w_m: [0.0, 0.0]")) +
-                                ": initial.position_w_m: expected a list of 3 numbers, got a list");
+  expect_error(path, line_of(text, "  position_w_m: [0.0, 0.0]"), "initial.position_w_m", "3");
   text = replaced(full_yaml(), "mode_switch: F", "mode_switch: X");
   path = write_temp("type4.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "mode_switch")) +
-                                ": n1.mode_switch: expected F, P or A, got 'X'");
+  expect_error(path, line_of(text, "mode_switch"), "n1.mode_switch", "'X' is not one of: F");
 }
 
 TEST(Scenario, OutOfRangeNamesFileLineAndKey) {
   std::string text = replaced(full_yaml(), "  mass_kg: 3.62", "  mass_kg: 100");
   std::string path = write_temp("range.yaml", text);
-  EXPECT_EQ(error_of(path), path + ":" + std::to_string(line_of(text, "mass_kg")) +
-                                ": vehicle.mass_kg: value 100 is out of range [0.3, 30.0]");
+  expect_error(path, line_of(text, "mass_kg"), "vehicle.mass_kg", "100 is out of range [0.3, 30");
   text = replaced(full_yaml(), "gust_std_mps: [0.05, 0.05, 0.02]", "gust_std_mps: [0.05, -1, 0.02]");
   path = write_temp("range2.yaml", text);
-  EXPECT_EQ(error_of(path),
-            path + ":" + std::to_string(line_of(text, "gust_std_mps")) +
-                ": wind.gust_std_mps: element 1: value -1 is out of range [0.0, 20.0]");
+  expect_error(path, line_of(text, "gust_std_mps"), "wind.gust_std_mps[1]", "-1 is out of range");
 }
 
 TEST(Scenario, ExtendsOverlaysOnlyTheKeysGiven) {
@@ -128,20 +130,19 @@ TEST(Scenario, ExtendsOverlaysOnlyTheKeysGiven) {
   (void)base;
   // An overlay's mistakes are still reported where they are.
   const std::string bad = write_temp("overlay_bad.yaml", "extends: base.yaml\nvehicle:\n  mas_kg: 4.0\n");
-  EXPECT_EQ(error_of(bad), bad + ":3: vehicle.mas_kg: unknown key");
+  expect_error(bad, 3, "vehicle.mas_kg", "unknown key");
   const std::string bad_wind = write_temp("overlay_wind.yaml", "extends: base.yaml\nwind:\n  preset: storm\n");
-  EXPECT_EQ(error_of(bad_wind),
-            bad_wind + ":3: wind.preset: unknown preset 'storm' (none, calm, fan, outdoor or custom)");
+  expect_error(bad_wind, 3, "wind.preset", "unknown preset 'storm' (none, calm, fan, outdoor or custom)");
 }
 
 TEST(Scenario, CrossFieldRulesAreChecked) {
   const std::string text = replaced(full_yaml(), "max_thrust_N: 72.0", "max_thrust_N: 30.0");
   const std::string path = write_temp("weak.yaml", text);
   EXPECT_NE(error_of(path).find("max_thrust_N is below the hover thrust"), std::string::npos);
-  EXPECT_NE(error_of("/nonexistent/x.yaml").find("/nonexistent/x.yaml:0: cannot open"),
-            std::string::npos);
+  EXPECT_NE(error_of("/nonexistent/x.yaml").find("/nonexistent/x.yaml"), std::string::npos);
+  EXPECT_NE(error_of("/nonexistent/x.yaml").find("cannot open"), std::string::npos);
   const std::string syntax = write_temp("syntax.yaml", "name: [unclosed\n");
-  EXPECT_NE(error_of(syntax).find("YAML syntax"), std::string::npos);
+  EXPECT_EQ(error_of(syntax).rfind(syntax + ":", 0), 0u) << error_of(syntax);
 }
 
 }  // namespace
