@@ -150,7 +150,11 @@ class Demo {
     if (!ok && status_last_) {
       report_.failure += " (last status: link " + link_state_name((*status_last_)->link_state) + ", authority " +
                          authority_state_name((*status_last_)->authority_state) + ", driver " +
-                         std::string(dds::str((*status_last_)->driver_state)) + ")";
+                         std::string(dds::str((*status_last_)->driver_state)) +
+                         (dds::str((*status_last_)->last_error).empty()
+                              ? std::string()
+                              : ", last error: " + std::string(dds::str((*status_last_)->last_error))) +
+                         ")";
     }
     if (!ok) return false;
     report_.ready_s = steady_s() - t0_;

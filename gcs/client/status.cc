@@ -133,7 +133,7 @@ nlohmann::json to_json(const VehicleView& view) {
 std::string format_table(const std::map<std::string, VehicleView>& views) {
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-20s %-16s %6s %-8s %-4s %8s %8s %-12s %-14s %9s\n", "VEHICLE",
+  std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8s %8s %-12s %-14s %9s\n", "VEHICLE",
                 "LINK", "AUTHORITY", "DRIVER", "FLIGHT", "BATT%", "CONTROL", "MODE", "BCAST_HZ", "SETPT_HZ",
                 "ESTIMATOR", "CONTROLLER", "UPTIME_S");
   out += line;
@@ -150,7 +150,7 @@ std::string format_table(const std::map<std::string, VehicleView>& views) {
     } else {
       std::snprintf(batt, sizeof batt, "-");
     }
-    std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-20s %-16s %6s %-8s %-4s %8.1f %8.1f %-12s %-14s %9.1f\n",
+    std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8.1f %8.1f %-12s %-14s %9.1f\n",
                   name.c_str(), link_state_name(s.link_state).c_str(), authority_state_name(s.authority_state).c_str(),
                   std::string(dds::str(s.driver_state)).c_str(), flight_status_name(s.flight_status).c_str(), batt,
                   control_device_name(s.control_device).c_str(), mode_switch_name(s.mode_switch).c_str(),
