@@ -3,6 +3,10 @@ kestrel_test(kestrel_sim_vehicle_test
   SOURCES vehicle_test.cc wind_battery_test.cc scenario_test.cc
   DEPS kestrel_sim_vehicle)
 
+kestrel_test(kestrel_sim_emulator_test
+  SOURCES vehicle_emulator_test.cc
+  DEPS kestrel_sim_vehicle kestrel_n1_emulator kestrel_n1)
+
 kestrel_test(kestrel_sim_app_test
   SOURCES sim_app_test.cc
   DEPS kestrel_n1 kestrel_time nlohmann_json::nlohmann_json
