@@ -8,6 +8,7 @@
 #include "common/n1/broadcast.h"
 #include "common/n1/commands.h"
 #include "common/n1/frame.h"
+#include "common/n1/session.h"
 #include "sim/n1_emulator/n1_emulator.h"
 
 namespace kestrel::sim {
@@ -436,6 +437,77 @@ TEST(N1Emulator, EncryptionOnlyAfterActivation) {
   auto data = plain_data(bc.view(), &aes, scratch);
   ASSERT_TRUE(data);
   EXPECT_TRUE(decode_broadcast(*data, BroadcastLayout::kM100));
+}
+
+// The whole handshake driven by the codec's ReliableSender over a lossy in-memory line (seeded
+// drops in both directions): retransmissions get stored ACKs, the two-request authority rule needs
+// new requests, and every step completes.
+TEST(N1Emulator, HandshakeWithReliableSenderOverLossyLine) {
+  FakePort port;
+  N1EmulatorOptions o = quiet_options();
+  N1Emulator emu(port, o);
+  ReliableSender sender;
+  StreamDecoder rx;
+  std::mt19937 rng(31337);
+  auto lossy = [&](const Bytes& b) { return rng() % 4 == 0 ? Bytes{} : b; };  // 25 % of frames lost
+
+  std::vector<std::pair<std::string, uint16_t>> log;
+  int step = 0;  // 0 version, 1 activate, 2 frequency, 3 authority, 4 take-off, 5 done
+  bool busy = false;
+  auto next_request = [&]() -> Bytes {
+    switch (step) {
+      case 0: return encoded(GetVersionRequest{}).to_vector();
+      case 1: return encoded(ActivateRequest{kAppId, 2, kM100FirmwareVersion, "kestrel"}).to_vector();
+      case 2: return encoded(SetBroadcastFrequencyRequest::all(BroadcastRate::k50Hz)).to_vector();
+      case 3: return encoded(ControlAuthorityRequest{true}).to_vector();
+      default: return encoded(TaskRequest{1, static_cast<uint8_t>(Task::kTakeOff)}).to_vector();
+    }
+  };
+  int broadcasts = 0;
+  for (int64_t t = 0; t < 20'000 * kMs && step < 5; t += kMs) {
+    if (!busy) {
+      busy = true;
+      ASSERT_TRUE(sender.request(next_request(), RequestPolicy{50 * kMs, 10}, [&](const SendOutcome& out) {
+        busy = false;
+        ASSERT_TRUE(out.acked()) << "step " << step << " timed out";
+        uint16_t code = 0;
+        if (step == 0) {
+          auto v = decode<VersionReply>(out.ack_data);
+          ASSERT_TRUE(v);
+          code = v->ack_code;
+        } else {
+          code = decode<CodeReply>(out.ack_data)->code;
+        }
+        log.emplace_back(command_name(out.command), code);
+        // Authority: "in progress" means send a new request.
+        if (step == 3 && code == static_cast<uint16_t>(AuthorityCode::kObtainInProgress)) return;
+        ++step;
+      }));
+    }
+    for (const Bytes& f : sender.tick(t)) emu.feed(lossy(f), t);
+    const auto back = emu.tick(t);
+    // Drop whole frames on the way back too.
+    for (const Frame& f : rx.feed(back)) {
+      const Bytes kept = lossy(f.bytes);
+      if (kept.empty()) continue;
+      const FrameView v = *decode_frame(kept);
+      if (v.header.ack) {
+        sender.on_ack(v, t);
+      } else {
+        ++broadcasts;
+      }
+    }
+  }
+  ASSERT_EQ(step, 5);
+  ASSERT_EQ(log.size(), 6u);
+  EXPECT_EQ(log[3].second, static_cast<uint16_t>(AuthorityCode::kObtainInProgress));
+  EXPECT_EQ(log[4].second, static_cast<uint16_t>(AuthorityCode::kObtained));
+  EXPECT_EQ(log[5].second, static_cast<uint16_t>(TaskCode::kStarted));
+  EXPECT_TRUE(port.in_control);
+  ASSERT_EQ(port.tasks.size(), 1u);  // processed once despite retransmissions
+  EXPECT_GT(sender.stats().resends, 0u);
+  EXPECT_GT(emu.counters().duplicate_requests, 0u);
+  EXPECT_GT(broadcasts, 0);
 }
 
 TEST(N1Emulator, OptionsAreValidated) {
