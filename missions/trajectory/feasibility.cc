@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 namespace kestrel::missions {
 namespace {
@@ -32,7 +33,7 @@ const char* to_string(ViolationKind kind) {
   return "unknown";
 }
 
-std::string Violation::describe() const {
+std::string Violation::describe(bool with_segment) const {
   const bool below = kind == ViolationKind::kThrustLow || kind == ViolationKind::kHeightLow;
   double value = worst_value;
   double bound = limit;
@@ -53,10 +54,14 @@ std::string Violation::describe() const {
   }
   char buffer[256];
   std::snprintf(buffer, sizeof(buffer),
-                "%s %.3g %s at t=%.2f s (%.2f..%.2f s) %s %.3g %s in segment %d (to waypoint %d)",
-                to_string(kind), value, unit, t_worst_s, t_start_s, t_end_s,
-                below ? "is below" : "exceeds", bound, unit, segment, end_waypoint);
-  return buffer;
+                "%s %.3g %s at t=%.2f s (%.2f..%.2f s) %s %.3g %s", to_string(kind), value, unit,
+                t_worst_s, t_start_s, t_end_s, below ? "is below" : "exceeds", bound, unit);
+  std::string text = buffer;
+  if (with_segment) {
+    text += " in segment " + std::to_string(segment) + " (to waypoint " +
+            std::to_string(end_waypoint) + ")";
+  }
+  return text;
 }
 
 std::vector<std::string> VehicleLimits::problems() const {

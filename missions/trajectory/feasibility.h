@@ -61,8 +61,9 @@ struct Violation {
   double worst_value = 0.0;   // in the unit of the kind: m/s, m/s^2, rad, m/s^2, rad/s, m
   double limit = 0.0;         // the bound that was crossed, same unit
 
-  // "tilt 39.1 deg at t=2.35 s (2.10..2.61 s) exceeds 28.0 deg in segment 1 (to waypoint 2)".
-  std::string describe() const;
+  // "tilt 39.1 deg at t=2.35 s (2.10..2.61 s) exceeds 28.0 deg in segment 1 (to waypoint 2)";
+  // without_segment: the text up to "deg".
+  std::string describe(bool with_segment = true) const;
 };
 
 // Throws std::invalid_argument when limits.problems() is not empty or dt_s <= 0.

@@ -5,6 +5,7 @@
 #include <string>
 
 #include <Eigen/Dense>
+#include <Eigen/Sparse>
 
 namespace kestrel::missions {
 namespace {
@@ -77,57 +78,90 @@ void check(const MinDerivativeProblem& p) {
 }
 
 struct Solved {
-  Eigen::MatrixXd d;  // vertex derivatives, ((M+1)K) x dims
-  Eigen::MatrixXd h;  // global Hessian
+  Eigen::MatrixXd d;                   // vertex derivatives, ((M+1)K) x dims
+  std::vector<Eigen::MatrixXd> block;  // per segment: H_i on the slots of vertices i, i+1
 };
 
+// H_PP is block-tridiagonal (segments couple neighbouring vertices only): it is assembled sparse
+// and factorised with a sparse LDLT, so long missions (thousands of segments) stay cheap.
 Solved solve(const MinDerivativeProblem& p, const NormalisedSegment& seg) {
   const int k_ends = (p.degree + 1) / 2;
   const int m = static_cast<int>(p.segment_durations_s.size());
   const int n_slots = (m + 1) * k_ends;
   const int r = p.minimised_derivative;
+  const int dims = static_cast<int>(p.values.cols());
 
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n_slots, n_slots);
+  Solved out;
+  out.block.reserve(m);
   for (int i = 0; i < m; ++i) {
     const double t = p.segment_durations_s[i];
     Eigen::VectorXd s(2 * k_ends);
     for (int j = 0; j < k_ends; ++j) s(j) = s(k_ends + j) = std::pow(t, j);
-    const double time_factor = std::pow(t, 1 - 2 * r);
-    h.block(i * k_ends, i * k_ends, 2 * k_ends, 2 * k_ends) +=
-        time_factor * (s.asDiagonal() * seg.h * s.asDiagonal());
+    out.block.push_back(std::pow(t, 1 - 2 * r) * (s.asDiagonal() * seg.h * s.asDiagonal()));
   }
 
-  std::vector<int> free_slots;
-  std::vector<int> fixed_slots;
+  // Slot -> index among the free (>= 0) or fixed (-1 - index) slots.
+  std::vector<int> index(n_slots);
+  int nf = 0;
+  int nx = 0;
   for (int v = 0; v <= m; ++v) {
-    for (int j = 0; j < k_ends; ++j) {
-      (p.fixed(v, j) ? fixed_slots : free_slots).push_back(v * k_ends + j);
-    }
+    for (int j = 0; j < k_ends; ++j) index[v * k_ends + j] = p.fixed(v, j) ? -1 - nx++ : nf++;
   }
-  const int dims = static_cast<int>(p.values.cols());
-  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n_slots, dims);
-  for (int f : fixed_slots) d.row(f) = p.values.row(f);
+  out.d = Eigen::MatrixXd::Zero(n_slots, dims);
+  for (int slot = 0; slot < n_slots; ++slot) {
+    if (index[slot] < 0) out.d.row(slot) = p.values.row(slot);
+  }
+  if (nf == 0) return out;
 
-  if (!free_slots.empty()) {
-    const int nf = static_cast<int>(free_slots.size());
-    const int nx = static_cast<int>(fixed_slots.size());
-    Eigen::VectorXd w(nf);
-    for (int a = 0; a < nf; ++a) {
-      const double diag = h(free_slots[a], free_slots[a]);
-      w(a) = diag > 0.0 ? 1.0 / std::sqrt(diag) : 1.0;
+  Eigen::VectorXd diag = Eigen::VectorXd::Zero(nf);
+  for (int i = 0; i < m; ++i) {
+    for (int a = 0; a < 2 * k_ends; ++a) {
+      const int fa = index[i * k_ends + a];
+      if (fa >= 0) diag(fa) += out.block[i](a, a);
     }
-    Eigen::MatrixXd h_pp(nf, nf);
-    Eigen::MatrixXd h_pf(nf, nx);
-    for (int a = 0; a < nf; ++a) {
-      for (int b = 0; b < nf; ++b) h_pp(a, b) = w(a) * h(free_slots[a], free_slots[b]) * w(b);
-      for (int b = 0; b < nx; ++b) h_pf(a, b) = w(a) * h(free_slots[a], fixed_slots[b]);
-    }
-    Eigen::MatrixXd d_f(nx, dims);
-    for (int b = 0; b < nx; ++b) d_f.row(b) = d.row(fixed_slots[b]);
-    const Eigen::MatrixXd y = h_pp.ldlt().solve(-h_pf * d_f);
-    for (int a = 0; a < nf; ++a) d.row(free_slots[a]) = w(a) * y.row(a);
   }
-  return {std::move(d), std::move(h)};
+  Eigen::VectorXd w(nf);
+  for (int a = 0; a < nf; ++a) w(a) = diag(a) > 0.0 ? 1.0 / std::sqrt(diag(a)) : 1.0;
+
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(static_cast<size_t>(m) * 4 * k_ends * k_ends);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nf, dims);
+  for (int i = 0; i < m; ++i) {
+    for (int a = 0; a < 2 * k_ends; ++a) {
+      const int fa = index[i * k_ends + a];
+      if (fa < 0) continue;
+      for (int b = 0; b < 2 * k_ends; ++b) {
+        const int slot_b = i * k_ends + b;
+        const int fb = index[slot_b];
+        const double h = out.block[i](a, b);
+        if (fb >= 0) {
+          triplets.emplace_back(fa, fb, w(fa) * h * w(fb));
+        } else {
+          rhs.row(fa) -= w(fa) * h * out.d.row(slot_b);
+        }
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> h_pp(nf, nf);
+  h_pp.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(h_pp);
+  if (ldlt.info() != Eigen::Success) {
+    throw std::invalid_argument("min-derivative problem: the cost Hessian is not positive definite");
+  }
+  const Eigen::MatrixXd y = ldlt.solve(rhs);
+  for (int slot = 0; slot < n_slots; ++slot) {
+    if (index[slot] >= 0) out.d.row(slot) = w(index[slot]) * y.row(index[slot]);
+  }
+  return out;
+}
+
+double segment_cost(const Solved& solved, int i, int k_ends) {
+  double cost = 0.0;
+  for (int dim = 0; dim < solved.d.cols(); ++dim) {
+    const Eigen::VectorXd d = solved.d.col(dim).segment(i * k_ends, 2 * k_ends);
+    cost += d.dot(solved.block[i] * d);
+  }
+  return cost;
 }
 
 }  // namespace
@@ -145,8 +179,10 @@ MinDerivativeSolution solve_min_derivative(const MinDerivativeProblem& p) {
   out.cost.resize(dims);
   out.segments.assign(dims, {});
   for (int dim = 0; dim < dims; ++dim) {
-    out.cost(dim) = solved.d.col(dim).dot(solved.h * solved.d.col(dim));
+    out.cost(dim) = 0.0;
     for (int i = 0; i < m; ++i) {
+      const Eigen::VectorXd d = solved.d.col(dim).segment(i * k_ends, 2 * k_ends);
+      out.cost(dim) += d.dot(solved.block[i] * d);
       const double t = p.segment_durations_s[i];
       Eigen::VectorXd ends = solved.d.col(dim).segment(i * k_ends, 2 * k_ends);
       for (int j = 0; j < k_ends; ++j) {
@@ -162,13 +198,33 @@ MinDerivativeSolution solve_min_derivative(const MinDerivativeProblem& p) {
   return out;
 }
 
-double min_derivative_cost(const MinDerivativeProblem& p) {
+double min_derivative_cost(const MinDerivativeProblem& p, std::vector<double>* d_cost_d_durations) {
   check(p);
   const NormalisedSegment seg = normalised_segment(p.degree, p.minimised_derivative);
   const Solved solved = solve(p, seg);
+  const int k_ends = (p.degree + 1) / 2;
+  const int m = static_cast<int>(p.segment_durations_s.size());
   double cost = 0.0;
-  for (int dim = 0; dim < solved.d.cols(); ++dim) {
-    cost += solved.d.col(dim).dot(solved.h * solved.d.col(dim));
+  for (int i = 0; i < m; ++i) cost += segment_cost(solved, i, k_ends);
+  if (d_cost_d_durations != nullptr) {
+    // Envelope theorem: at the optimum dJ/dD_P = 0, so dJ/dT_i = d_i^T (dH_i/dT_i) d_i with the
+    // vertex derivatives held. H_i(a, b) = T^e(a,b) H^(a, b) with e = 1 - 2r + j_a + j_b (j: the
+    // derivative order of a slot), so dH_i/dT_i (a, b) = e(a,b) / T_i * H_i(a, b).
+    d_cost_d_durations->assign(m, 0.0);
+    const int r = p.minimised_derivative;
+    for (int i = 0; i < m; ++i) {
+      const double t = p.segment_durations_s[i];
+      Eigen::MatrixXd dh = solved.block[i];
+      for (int a = 0; a < 2 * k_ends; ++a) {
+        for (int b = 0; b < 2 * k_ends; ++b) {
+          dh(a, b) *= static_cast<double>(1 - 2 * r + a % k_ends + b % k_ends) / t;
+        }
+      }
+      for (int dim = 0; dim < solved.d.cols(); ++dim) {
+        const Eigen::VectorXd d = solved.d.col(dim).segment(i * k_ends, 2 * k_ends);
+        (*d_cost_d_durations)[i] += d.dot(dh * d);
+      }
+    }
   }
   return cost;
 }

@@ -13,7 +13,8 @@
 //
 // Conditioning: A_i and Q_i are built once in normalised time tau = t/T (A^ and Q^) and scaled:
 // d/dt = (1/T) d/dtau gives A_i^-1 = A^-1 S_i with S_i = diag(T^j) and Q_i = T^(1-2r) Q^; H_PP
-// is solved with symmetric Jacobi scaling and an LDLT factorisation. H_PP is positive definite when
+// is solved with symmetric Jacobi scaling and a sparse LDLT factorisation (it is block-
+// tridiagonal). H_PP is positive definite when
 // every derivative 0..K-1 of the first vertex is fixed (a zero-cost perturbation would be a
 // polynomial of degree < r that vanishes with all its derivatives at the start, i.e. zero).
 #pragma once
@@ -46,7 +47,10 @@ struct MinDerivativeSolution {
 // Throws std::invalid_argument with a message naming the bad field when the problem is malformed.
 MinDerivativeSolution solve_min_derivative(const MinDerivativeProblem& problem);
 
-// The total cost only (sum over dimensions), for time refinement; same checks as above.
-double min_derivative_cost(const MinDerivativeProblem& problem);
+// The total cost only (sum over dimensions), for time refinement; same checks as above. With
+// d_cost_d_durations, also dJ/dT_i for every segment (analytic, by the envelope theorem: see the
+// implementation; checked against central differences in tests/missions).
+double min_derivative_cost(const MinDerivativeProblem& problem,
+                           std::vector<double>* d_cost_d_durations = nullptr);
 
 }  // namespace kestrel::missions

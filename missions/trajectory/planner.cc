@@ -157,28 +157,23 @@ void refine_times(Piece& piece, int iterations) {
   const int m = static_cast<int>(piece.times_s.size());
   if (m < 2) return;
   const std::vector<double> initial = piece.times_s;
-  auto cost = [&](const std::vector<double>& t) {
+  auto cost = [&](const std::vector<double>& t, std::vector<double>* gradient) {
     Piece trial = piece;
     trial.times_s = t;
-    return min_derivative_cost(position_problem(trial));
+    return min_derivative_cost(position_problem(trial), gradient);
   };
   std::vector<double> t = piece.times_s;
-  double j = cost(t);
+  std::vector<double> gradient;
+  double j = cost(t, &gradient);
   for (int it = 0; it < iterations; ++it) {
-    Eigen::VectorXd g(m);
-    for (int i = 0; i < m; ++i) {
-      const double h = 1e-5 * t[i];
-      std::vector<double> tp = t, tm = t;
-      tp[i] += h;
-      tm[i] -= h;
-      g(i) = (cost(tp) - cost(tm)) / (2.0 * h);
-    }
+    Eigen::VectorXd g = Eigen::Map<const Eigen::VectorXd>(gradient.data(), m);
     g.array() -= g.mean();  // keep the total time: project onto sum(dT) = 0
     const double g_max = g.cwiseAbs().maxCoeff();
     if (!(g_max > 0.0) || !std::isfinite(g_max)) break;
     const double t_min = *std::min_element(t.begin(), t.end());
     double alpha = 0.2 * t_min / g_max;
     bool accepted = false;
+    bool converged = false;
     for (int back = 0; back < 12 && !accepted; ++back, alpha *= 0.5) {
       std::vector<double> trial = t;
       bool in_bounds = true;
@@ -187,16 +182,17 @@ void refine_times(Piece& piece, int iterations) {
         if (trial[i] < kRefineMinFraction * initial[i]) in_bounds = false;
       }
       if (!in_bounds) continue;
-      const double jt = cost(trial);
+      std::vector<double> trial_gradient;
+      const double jt = cost(trial, &trial_gradient);
       if (jt < j) {
-        const double improvement = (j - jt) / j;
+        converged = (j - jt) / j < 1e-6;
         t = trial;
         j = jt;
+        gradient = trial_gradient;
         accepted = true;
-        if (improvement < 1e-7) it = iterations;  // converged
       }
     }
-    if (!accepted) break;
+    if (!accepted || converged) break;
   }
   piece.times_s = t;
 }

@@ -187,6 +187,43 @@ TEST(MinDerivativeTest, CostIsMinimalAmongCoefficientsSatisfyingTheConstraints) 
   }
 }
 
+// dJ/dT_i by the envelope theorem against central differences of the re-solved cost.
+TEST(MinDerivativeTest, CostGradientWithRespectToDurationsMatchesNumericDifferentiation) {
+  for (int degree : {9, 5}) {
+    const int k = (degree + 1) / 2;
+    const std::vector<double> times{1.3, 0.9, 1.7, 1.1};
+    const int m = static_cast<int>(times.size());
+    MinDerivativeProblem problem;
+    problem.degree = degree;
+    problem.minimised_derivative = degree == 9 ? 4 : 3;
+    problem.segment_durations_s = times;
+    problem.fixed.setConstant(m + 1, k, false);
+    problem.values.setZero((m + 1) * k, 2);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-2.0, 2.0);
+    for (int v = 0; v <= m; ++v) {
+      problem.fixed(v, 0) = true;
+      problem.values(v * k, 0) = u(rng);
+      problem.values(v * k, 1) = u(rng);
+    }
+    for (int j = 1; j < k; ++j) problem.fixed(0, j) = problem.fixed(m, j) = true;
+    problem.fixed(2, 1) = true;  // a fixed velocity at an interior vertex
+    problem.values(2 * k + 1, 0) = 0.4;
+    std::vector<double> gradient;
+    min_derivative_cost(problem, &gradient);
+    ASSERT_EQ(gradient.size(), times.size());
+    for (int i = 0; i < m; ++i) {
+      const double h = 1e-6;
+      MinDerivativeProblem plus = problem, minus = problem;
+      plus.segment_durations_s[i] += h;
+      minus.segment_durations_s[i] -= h;
+      const double numeric = (min_derivative_cost(plus) - min_derivative_cost(minus)) / (2.0 * h);
+      EXPECT_NEAR(gradient[i], numeric, 1e-5 * (1.0 + std::abs(numeric)))
+          << "degree " << degree << " segment " << i;
+    }
+  }
+}
+
 TEST(PlannerTest, TimeAllocationRespectsLimitsAndReachesOne) {
   for (double v_max : {0.5, 1.0, 2.5}) {
     for (double a_max : {0.5, 2.0, 5.0}) {
