@@ -102,12 +102,13 @@ try {
   }
   check(metadataSeen === 1, `metadata records named ${expected.metadata.name}: ${metadataSeen}`);
   let attachmentsSeen = 0;
-  for await (const a of reader.readAttachments({ name: expected.attachment.name, validateCrcs: true })) {
+  for await (const a of reader.readAttachments({ validateCrcs: true })) {
     attachmentsSeen += 1;
-    check(a.mediaType === expected.attachment.mediaType, `attachment media type ${a.mediaType}`);
-    check(decoder.decode(a.data) === expected.attachment.text, "attachment text");
+    check(a.name === expected.attachment?.name, `attachment name ${a.name}`);
+    check(a.mediaType === expected.attachment?.mediaType, `attachment media type ${a.mediaType}`);
+    check(decoder.decode(a.data) === expected.attachment?.text, "attachment text");
   }
-  check(attachmentsSeen === 1, `attachments named ${expected.attachment.name}: ${attachmentsSeen}`);
+  check(attachmentsSeen === (expected.attachment ? 1 : 0), `attachments: ${attachmentsSeen}`);
 
   // ---- Streaming reading of the whole file, with CRC validation ----
   const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
