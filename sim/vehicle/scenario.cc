@@ -439,7 +439,7 @@ WindParams wind_preset(const std::string& name) {
   } else if (name == "fan") {
     // 260 W, 300 m^3/min fan 2.5 m upwind of the hover point (0, 0, 1.2), blowing north.
     w.fan_enabled = true;
-    w.gust_std_mps = Eigen::Vector3d(0.25, 0.25, 0.15);
+    w.gust_std_mps = Eigen::Vector3d(0.15, 0.1, 0.1);  // ~90 % of the time within 11-11.5 m/s
     w.gust_time_constant_s = 0.5;
   } else if (name == "outdoor") {
     // Gusty outdoor wind: 5.5 m/s mean from the south, 1 m/s gusts over ~2 s.

@@ -53,7 +53,8 @@ TEST(Wind, IndoorFanGivesElevenToElevenAndAHalfAtTheHoverPoint) {
   const WindStats s = sample("fan", 1000.0, 11.0, 11.5);
   EXPECT_NEAR(s.mean.x(), 11.25, 0.05);
   EXPECT_NEAR(s.mean.y(), 0.0, 0.05);
-  EXPECT_NEAR(s.std.x(), 0.25, 0.02);
+  EXPECT_NEAR(s.std.x(), 0.15, 0.01);
+  EXPECT_GT(s.fraction_in_band, 0.85);
   EXPECT_GT(s.mean_speed, 11.0);
   EXPECT_LT(s.mean_speed, 11.5);
 }
