@@ -131,6 +131,7 @@ class Checker {
     }
     const bool step = m_.reference == ReferenceMode::kStep;
     std::vector<bool> position_ok(m_.waypoints.size(), false);
+    outside_.assign(m_.waypoints.size(), false);
     for (size_t i = 0; i < m_.waypoints.size(); ++i) {
       const MissionWaypoint& w = m_.waypoints[i];
       const std::string p = wp_path(i);
@@ -206,6 +207,7 @@ class Checker {
         const Eigen::Vector3d& p = m_.waypoints[i].p_w_m;
         const std::string path = wp_path(i);
         if (p.z() > m_.geofence.max_height_m) {
+          outside_[i] = true;
           report(DiagnosticKind::kOutsideGeofence, path + ".z",
                  number_text(p.z()) + " is above geofence.max_height_m (" +
                      number_text(m_.geofence.max_height_m) + ")");
@@ -213,6 +215,7 @@ class Checker {
         if (home_ok) {
           const double d = (p.head<2>() - m_.home_w_m).norm();
           if (d > m_.geofence.max_distance_m) {
+            outside_[i] = true;
             report(DiagnosticKind::kOutsideGeofence, path,
                    "horizontal distance from home " + number_text(d) +
                        " m exceeds geofence.max_distance_m (" +
@@ -220,6 +223,7 @@ class Checker {
           }
         }
         if (!m_.geofence.polygon_contains(p.head<2>())) {
+          outside_[i] = true;
           report(DiagnosticKind::kOutsideGeofence, path,
                  "(" + number_text(p.x()) + ", " + number_text(p.y()) +
                      ") is outside geofence.polygon");
@@ -240,15 +244,18 @@ class Checker {
              std::string("the trajectory cannot be planned: ") + e.what());
       return;
     }
-    auto segment_from = [&](int segment) {
+    auto from_index = [&](int segment) {
       const int to = plan.segment_waypoint[segment];
-      int from = -1;
       for (int s = segment - 1; s >= 0; --s) {
         if (!plan.trajectory.segments()[s].is_hold || plan.segment_waypoint[s] != to) {
-          from = plan.segment_waypoint[s];
-          break;
+          return plan.segment_waypoint[s];
         }
       }
+      return -1;
+    };
+    auto segment_from = [&](int segment) {
+      const int to = plan.segment_waypoint[segment];
+      const int from = from_index(segment);
       const std::string from_text = from < 0 ? "the take-off point" : wp_path(from);
       return "segment from " + from_text + " to " + wp_path(to);
     };
@@ -267,6 +274,9 @@ class Checker {
     std::map<std::pair<int, int>, bool> seen;
     for (const auto& s : plan.trajectory.sample_uniform(kTrajectoryFenceDt_s)) {
       const int wp = plan.segment_waypoint[s.segment];
+      // A segment to or from a waypoint that is itself outside has been reported already.
+      const int from = from_index(s.segment);
+      if ((wp >= 0 && outside_[wp]) || (from >= 0 && outside_[from])) continue;
       const std::string path = wp < 0 ? "takeoff_height_m" : wp_path(wp);
       auto once = [&](int what, const std::string& message) {
         if (seen.emplace(std::pair{wp, what}, true).second) {
@@ -295,6 +305,7 @@ class Checker {
  private:
   const Mission& m_;
   std::vector<Diagnostic>& out_;
+  std::vector<bool> outside_;  // per waypoint: itself outside the geofence (reported)
 };
 
 }  // namespace
