@@ -9,3 +9,9 @@ kestrel_target_defaults(kestrel_test_vehicle)
 
 kestrel_test(kestrel_dds_test SOURCES dds_test.cc DEPS kestrel_dds LABELS dds TIMEOUT 120)
 add_dependencies(kestrel_dds_test kestrel_test_vehicle)
+
+# Foxglove's decoders read our CDR given only our .msg texts (node/npm; installs into the build folder).
+kestrel_test(kestrel_dds_foxglove_test SOURCES foxglove_test.cc DEPS kestrel_dds nlohmann_json::nlohmann_json
+  LABELS interop TIMEOUT 600)
+target_compile_definitions(kestrel_dds_foxglove_test PRIVATE
+  KESTREL_DDS_FOXGLOVE_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/foxglove")
