@@ -47,7 +47,7 @@ struct Options {
   std::string vehicle = "m100";
   double duration_s = 0.0;
   double realtime_factor = 1.0;
-  std::string control;
+  std::string control;  // empty: /tmp/kestrel-<vehicle>-sim.sock; "none": no control socket
   bool json = false;
 };
 
@@ -73,7 +73,10 @@ int run(const Options& opt) {
   const std::string link = opt.pty_link.empty() ? "/tmp/kestrel-" + opt.vehicle + "-n1" : opt.pty_link;
   sim::PtyLink pty(link);
   std::unique_ptr<sim::ControlServer> control;
-  if (!opt.control.empty()) control = std::make_unique<sim::ControlServer>(opt.control);
+  const std::string control_path = opt.control.empty() ? "/tmp/kestrel-" + opt.vehicle + "-sim.sock"
+                                   : opt.control == "none"  ? ""
+                                                            : opt.control;
+  if (!control_path.empty()) control = std::make_unique<sim::ControlServer>(control_path);
   std::unique_ptr<LockstepServer> server;
   if (lockstep) server = std::make_unique<LockstepServer>(opt.lockstep, start_ns);
 
@@ -95,7 +98,7 @@ int run(const Options& opt) {
   if (opt.json) {
     std::cout << nlohmann::json{{"event", "started"}, {"vehicle", opt.vehicle}, {"pty", pty.slave_path()},
                                 {"pty_link", link}, {"clock", info.clock}, {"lockstep", opt.lockstep},
-                                {"realtime_factor", opt.realtime_factor}, {"control", opt.control},
+                                {"realtime_factor", opt.realtime_factor}, {"control", control_path},
                                 {"scenario", scenario.name}, {"seed", scenario.seed}}
                      .dump()
               << std::endl;
@@ -103,7 +106,7 @@ int run(const Options& opt) {
     std::cout << "kestrel-sim: vehicle " << opt.vehicle << ", N1 on " << link << " -> "
               << pty.slave_path() << " (921600 8N1), " << mode << ", scenario " << scenario.name
               << ", seed " << scenario.seed
-              << (opt.control.empty() ? "" : ", control socket " + opt.control) << std::endl;
+              << (control_path.empty() ? "" : ", control socket " + control_path) << std::endl;
   }
 
   auto wait_for_consumer_attach = [&]() -> bool {
@@ -119,6 +122,14 @@ int run(const Options& opt) {
     return false;
   };
   if (lockstep && !wait_for_consumer_attach()) return 0;
+  // Nothing is written before the consumer's first sleep: it attaches before it opens the serial
+  // port (and may flush it on open), so bytes of an earlier step could be lost to its accounting.
+  if (lockstep) {
+    while (!g_stop && !info.stop_requested &&
+           server->wait_for_consumer(start_ns, kWaitSliceNs) == LockstepServer::WaitResult::kTimeout) {
+      service_control();
+    }
+  }
 
   uint64_t tx[time::LockstepBlock::kStreams] = {};
   uint64_t rx_total = 0;
@@ -221,7 +232,9 @@ int main(int argc, char** argv) {
                  "Simulated seconds per wall second in real-time mode (0: as fast as possible)")
       ->check(CLI::NonNegativeNumber)
       ->default_str("1");
-  app.add_option("--control", opt.control, "UNIX socket for the simulator's commands (status, mode, wind, rc)");
+  app.add_option("--control", opt.control,
+                 "UNIX socket for the simulator's commands (status, mode, wind, rc); default "
+                 "/tmp/kestrel-<vehicle>-sim.sock, 'none' for no socket");
   app.add_flag("--json", opt.json, "Print the start and stop lines as JSON");
   CLI11_PARSE(app, argc, argv);
   install_signals();
