@@ -49,7 +49,8 @@ const std::vector<std::vector<uint8_t>>& payloads() {
 void write_messages(McapWriter& w, uint16_t ch, int64_t n, int64_t& t) {
   const auto& p = payloads();
   for (int64_t i = 0; i < n; ++i) {
-    w.write(ch, static_cast<uint32_t>(t), t * kStepNs, t * kStepNs, p[static_cast<size_t>(t) % p.size()]);
+    w.write(ch, static_cast<uint32_t>(t), t * kStepNs, t * kStepNs,
+            p[static_cast<size_t>(t) % p.size()]);
     ++t;
   }
 }
@@ -65,10 +66,10 @@ void BM_Write200B(benchmark::State& state) {
   }
   McapWriter w;
   w.open(path, "ros2", "kestrel-bench", options);
-  const uint16_t s = w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg",
-                                  std::string_view("uint8[] data\n"));
-  const uint16_t ch = w.add_channel(s, "/bench", "cdr",
-                                    {{"offered_qos_profiles", Ros2Qos::sensor_data().to_offered_qos_yaml()}});
+  const uint16_t s =
+      w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg", std::string_view("uint8[] data\n"));
+  const uint16_t ch = w.add_channel(
+      s, "/bench", "cdr", {{"offered_qos_profiles", Ros2Qos::sensor_data().to_offered_qos_yaml()}});
   int64_t t = 0;
   constexpr int64_t kBatch = 1000;
   for (auto _ : state) write_messages(w, ch, kBatch, t);
@@ -80,7 +81,12 @@ void BM_Write200B(benchmark::State& state) {
                             static_cast<double>(std::filesystem::file_size(path));
   std::filesystem::remove(path);
 }
-BENCHMARK(BM_Write200B)->Arg(0)->Arg(1)->Arg(3)->ArgName("zstd_level")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Write200B)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(3)
+    ->ArgName("zstd_level")
+    ->Unit(benchmark::kMillisecond);
 
 // A prepared file of 200k messages, read by the validating streaming reader or the indexed reader.
 const std::filesystem::path& prepared_file() {
@@ -88,8 +94,8 @@ const std::filesystem::path& prepared_file() {
     auto p = bench_path("read");
     McapWriter w;
     w.open(p, "ros2", "kestrel-bench");
-    const uint16_t s = w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg",
-                                    std::string_view("uint8[] data\n"));
+    const uint16_t s =
+        w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg", std::string_view("uint8[] data\n"));
     const uint16_t ch = w.add_channel(s, "/bench", "cdr",
                                       {{"offered_qos_profiles", Ros2Qos{}.to_offered_qos_yaml()}});
     int64_t t = 0;

@@ -62,15 +62,15 @@ std::optional<std::string> check_zstd_frames(std::span<const uint8_t> stored, ui
     p += frame_bytes;
   }
   if (all_known && total != declared) {
-    return "zstd frames hold " + u64s(total) + " bytes but uncompressed_size says " + u64s(declared);
+    return "zstd frames hold " + u64s(total) + " bytes but uncompressed_size says " +
+           u64s(declared);
   }
   return std::nullopt;
 }
 
 // Decompresses and checks a chunk's records into `out` (or points `records` at `stored` when it is
 // not compressed). Returns a reason on failure. Output never exceeds the declared, bounded size.
-std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
-                                        std::span<const uint8_t> stored,
+std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h, std::span<const uint8_t> stored,
                                         const ReaderOptions& options, std::vector<uint8_t>& out,
                                         std::span<const uint8_t>& records) {
   if (h.uncompressed_size > options.max_chunk_uncompressed_bytes) {
@@ -80,8 +80,8 @@ std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
   }
   if (h.compression.empty()) {
     if (stored.size() != h.uncompressed_size) {
-      return "uncompressed chunk holds " + u64s(stored.size()) + " bytes but uncompressed_size says " +
-             u64s(h.uncompressed_size);
+      return "uncompressed chunk holds " + u64s(stored.size()) +
+             " bytes but uncompressed_size says " + u64s(h.uncompressed_size);
     }
     records = stored;
   } else if (h.compression == "zstd") {
@@ -93,7 +93,8 @@ std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
     } else {
       ZSTD_DCtx* dctx = thread_dctx();
       if (dctx == nullptr) return std::string("cannot create a zstd decompression context");
-      const size_t n = ZSTD_decompressDCtx(dctx, out.data(), out.size(), stored.data(), stored.size());
+      const size_t n =
+          ZSTD_decompressDCtx(dctx, out.data(), out.size(), stored.data(), stored.size());
       if (ZSTD_isError(n)) {
         return std::string("zstd decompression failed (") + ZSTD_getErrorName(n) +
                ") with uncompressed_size " + u64s(h.uncompressed_size);
@@ -105,7 +106,8 @@ std::optional<std::string> unpack_chunk(const mcap::ChunkHeader& h,
       records = std::span<const uint8_t>(out.data(), n);
     }
   } else {
-    return "compression '" + h.compression + "' is not supported (this reader handles '' and 'zstd')";
+    return "compression '" + h.compression +
+           "' is not supported (this reader handles '' and 'zstd')";
   }
   if (options.validate_crcs && h.uncompressed_crc != 0) {
     const uint32_t computed = crc32(records);
@@ -151,7 +153,8 @@ std::string FormatError::message() const {
 }
 
 void ReaderOptions::validate() const {
-  if (max_record_bytes < 64) throw std::invalid_argument("ReaderOptions.max_record_bytes must be >= 64");
+  if (max_record_bytes < 64)
+    throw std::invalid_argument("ReaderOptions.max_record_bytes must be >= 64");
   if (max_chunk_uncompressed_bytes == 0 || max_summary_bytes == 0) {
     throw std::invalid_argument("ReaderOptions: size limits must be > 0");
   }
@@ -258,70 +261,74 @@ std::optional<std::string> StreamReader::expand_chunk(uint64_t chunk_offset,
     last_chunk_messages_.clear();
     uint64_t min_t = UINT64_MAX;
     uint64_t max_t = 0;
-    auto err = walk_records(records, [&](uint64_t off, uint8_t op,
-                                         std::span<const uint8_t> body) -> std::optional<std::string> {
-      StreamRecord r;
-      r.offset = chunk_offset;
-      r.opcode = op;
-      r.in_chunk = true;
-      r.offset_in_chunk = off;
-      const std::string where = "inner " + mcap::opcode_name(op) + " at chunk offset " + u64s(off);
-      try {
-        switch (static_cast<Opcode>(op)) {
-          case Opcode::kSchema: {
-            mcap::Schema s = mcap::decode_schema(body);
-            if (s.id != 0) {
-              auto it = schemas_.find(s.id);
-              if (it == schemas_.end()) {
-                schemas_[s.id] = s;
-                new_schemas.push_back(s.id);
-              } else if (!(it->second == s)) {
-                return where + ": schema id " + u64s(s.id) + " redefined differently";
+    auto err = walk_records(
+        records,
+        [&](uint64_t off, uint8_t op, std::span<const uint8_t> body) -> std::optional<std::string> {
+          StreamRecord r;
+          r.offset = chunk_offset;
+          r.opcode = op;
+          r.in_chunk = true;
+          r.offset_in_chunk = off;
+          const std::string where =
+              "inner " + mcap::opcode_name(op) + " at chunk offset " + u64s(off);
+          try {
+            switch (static_cast<Opcode>(op)) {
+              case Opcode::kSchema: {
+                mcap::Schema s = mcap::decode_schema(body);
+                if (s.id != 0) {
+                  auto it = schemas_.find(s.id);
+                  if (it == schemas_.end()) {
+                    schemas_[s.id] = s;
+                    new_schemas.push_back(s.id);
+                  } else if (!(it->second == s)) {
+                    return where + ": schema id " + u64s(s.id) + " redefined differently";
+                  }
+                }
+                r.body = std::move(s);
+                break;
               }
+              case Opcode::kChannel: {
+                mcap::Channel c = mcap::decode_channel(body);
+                if (c.schema_id != 0 && schemas_.count(c.schema_id) == 0) {
+                  return where + ": channel " + u64s(c.id) + " ('" + c.topic +
+                         "') refers to schema " + u64s(c.schema_id) +
+                         ", which was not defined before it";
+                }
+                auto it = channels_.find(c.id);
+                if (it == channels_.end()) {
+                  channels_[c.id] = c;
+                  new_channels.push_back(c.id);
+                } else if (!(it->second == c)) {
+                  return where + ": channel id " + u64s(c.id) + " redefined differently";
+                }
+                r.body = std::move(c);
+                break;
+              }
+              case Opcode::kMessage: {
+                mcap::Message m = mcap::decode_message(body);
+                if (channels_.count(m.channel_id) == 0) {
+                  return where + ": message on channel " + u64s(m.channel_id) +
+                         ", which was not defined before it";
+                }
+                min_t = std::min(min_t, m.log_time_ns);
+                max_t = std::max(max_t, m.log_time_ns);
+                last_chunk_messages_.push_back({off, m.channel_id, m.log_time_ns});
+                r.body = std::move(m);
+                break;
+              }
+              default:
+                if (is_known_opcode(op)) {
+                  return where + ": a " + mcap::opcode_name(op) +
+                         " record is not allowed inside a chunk";
+                }
+                break;  // an unknown (extension) record: skipped
             }
-            r.body = std::move(s);
-            break;
+          } catch (const mcap::DecodeError& e) {
+            return where + ": " + e.what();
           }
-          case Opcode::kChannel: {
-            mcap::Channel c = mcap::decode_channel(body);
-            if (c.schema_id != 0 && schemas_.count(c.schema_id) == 0) {
-              return where + ": channel " + u64s(c.id) + " ('" + c.topic + "') refers to schema " +
-                     u64s(c.schema_id) + ", which was not defined before it";
-            }
-            auto it = channels_.find(c.id);
-            if (it == channels_.end()) {
-              channels_[c.id] = c;
-              new_channels.push_back(c.id);
-            } else if (!(it->second == c)) {
-              return where + ": channel id " + u64s(c.id) + " redefined differently";
-            }
-            r.body = std::move(c);
-            break;
-          }
-          case Opcode::kMessage: {
-            mcap::Message m = mcap::decode_message(body);
-            if (channels_.count(m.channel_id) == 0) {
-              return where + ": message on channel " + u64s(m.channel_id) +
-                     ", which was not defined before it";
-            }
-            min_t = std::min(min_t, m.log_time_ns);
-            max_t = std::max(max_t, m.log_time_ns);
-            last_chunk_messages_.push_back({off, m.channel_id, m.log_time_ns});
-            r.body = std::move(m);
-            break;
-          }
-          default:
-            if (is_known_opcode(op)) {
-              return where + ": a " + mcap::opcode_name(op) + " record is not allowed inside a chunk";
-            }
-            break;  // an unknown (extension) record: skipped
-        }
-      } catch (const mcap::DecodeError& e) {
-        return where + ": " + e.what();
-      }
-      pending_.push_back(std::move(r));
-      return std::nullopt;
-    });
+          pending_.push_back(std::move(r));
+          return std::nullopt;
+        });
     if (err) {
       roll_back();
       return err;
@@ -349,7 +356,8 @@ bool StreamReader::read_top_level(StreamRecord& out) {
       return fail(0, "magic", "file is " + u64s(size) + " bytes, shorter than the 8-byte magic");
     }
     if (!source_.read_at(0, magic.data(), magic.size())) return fail(0, "magic", "read error");
-    if (magic != mcap::kMagic) return fail(0, "magic", "the file does not start with the MCAP magic");
+    if (magic != mcap::kMagic)
+      return fail(0, "magic", "the file does not start with the MCAP magic");
     file_crc_.update(magic);
     pos_ = valid_bytes_ = magic.size();
     state_ = State::kHeader;
@@ -358,12 +366,13 @@ bool StreamReader::read_top_level(StreamRecord& out) {
   const uint64_t at = pos_;
   const uint64_t left = size - pos_;
   if (left == 0) {
-    return fail(at, "file", "the file ends without a Footer (truncated or not closed; "
-                            "recover() rebuilds such a file)");
+    return fail(at, "file",
+                "the file ends without a Footer (truncated or not closed; "
+                "recover() rebuilds such a file)");
   }
   if (left < mcap::kRecordPrefixBytes) {
-    return fail(at, "record prefix", "only " + u64s(left) +
-                                         " bytes left, a record prefix needs 9 (truncated file)");
+    return fail(at, "record prefix",
+                "only " + u64s(left) + " bytes left, a record prefix needs 9 (truncated file)");
   }
   uint8_t prefix[mcap::kRecordPrefixBytes];
   if (!source_.read_at(at, prefix, sizeof prefix)) return fail(at, "record prefix", "read error");
@@ -372,13 +381,14 @@ bool StreamReader::read_top_level(StreamRecord& out) {
   const std::string name = mcap::opcode_name(op) + " record";
   if (op == 0) return fail(at, name, "opcode 0x00 is not a valid record opcode");
   if (len > options_.max_record_bytes) {
-    return fail(at, name, "length " + u64s(len) + " exceeds the limit " +
-                              u64s(options_.max_record_bytes) + " (ReaderOptions.max_record_bytes)");
+    return fail(at, name,
+                "length " + u64s(len) + " exceeds the limit " + u64s(options_.max_record_bytes) +
+                    " (ReaderOptions.max_record_bytes)");
   }
   if (len > left - mcap::kRecordPrefixBytes) {
-    return fail(at, name, "length " + u64s(len) + " exceeds the " +
-                              u64s(left - mcap::kRecordPrefixBytes) +
-                              " bytes left in the file (truncated file?)");
+    return fail(at, name,
+                "length " + u64s(len) + " exceeds the " + u64s(left - mcap::kRecordPrefixBytes) +
+                    " bytes left in the file (truncated file?)");
   }
   content_.resize(static_cast<size_t>(len));
   if (!source_.read_at(at + mcap::kRecordPrefixBytes, content_.data(), content_.size())) {
@@ -394,8 +404,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
   after_chunk_ = false;
 
   auto not_allowed = [&](const char* section) {
-    return fail(at, name, std::string("a ") + mcap::opcode_name(op) + " record is not allowed in the " +
-                              section);
+    return fail(
+        at, name,
+        std::string("a ") + mcap::opcode_name(op) + " record is not allowed in the " + section);
   };
 
   try {
@@ -427,9 +438,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
         case Opcode::kChannel: {
           mcap::Channel c = mcap::decode_channel(content);
           if (c.schema_id != 0 && schemas_.count(c.schema_id) == 0) {
-            return fail(at, name, "channel " + u64s(c.id) + " ('" + c.topic +
-                                      "') refers to schema " + u64s(c.schema_id) +
-                                      ", which was not defined before it");
+            return fail(at, name,
+                        "channel " + u64s(c.id) + " ('" + c.topic + "') refers to schema " +
+                            u64s(c.schema_id) + ", which was not defined before it");
           }
           auto it = channels_.find(c.id);
           if (it == channels_.end()) {
@@ -444,8 +455,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
           if (summary) return not_allowed("summary section");
           mcap::Message m = mcap::decode_message(content);
           if (channels_.count(m.channel_id) == 0) {
-            return fail(at, name, "message on channel " + u64s(m.channel_id) +
-                                      ", which was not defined before it");
+            return fail(
+                at, name,
+                "message on channel " + u64s(m.channel_id) + ", which was not defined before it");
           }
           out.body = std::move(m);
           break;
@@ -467,8 +479,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
         case Opcode::kMessageIndex: {
           if (summary) return not_allowed("summary section");
           if (!was_after_chunk) {
-            return fail(at, name, "a MessageIndex record must directly follow a Chunk and its "
-                                  "other MessageIndex records");
+            return fail(at, name,
+                        "a MessageIndex record must directly follow a Chunk and its "
+                        "other MessageIndex records");
           }
           mcap::MessageIndex mi = mcap::decode_message_index(content);
           if (last_chunk_valid_) {
@@ -478,10 +491,12 @@ bool StreamReader::read_top_level(StreamRecord& out) {
                   [](const IndexedMessage& m, uint64_t o) { return m.offset_in_chunk < o; });
               if (it == last_chunk_messages_.end() || it->offset_in_chunk != off ||
                   it->channel_id != mi.channel_id || it->log_time_ns != t) {
-                return fail(at, name, "entry (log time " + u64s(t) + ", chunk offset " + u64s(off) +
-                                          ") for channel " + u64s(mi.channel_id) +
-                                          " does not point at such a message in the chunk at "
-                                          "offset " + u64s(last_chunk_offset_));
+                return fail(at, name,
+                            "entry (log time " + u64s(t) + ", chunk offset " + u64s(off) +
+                                ") for channel " + u64s(mi.channel_id) +
+                                " does not point at such a message in the chunk at "
+                                "offset " +
+                                u64s(last_chunk_offset_));
               }
             }
           }
@@ -494,8 +509,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
           uint32_t computed = 0;
           mcap::Attachment a = mcap::decode_attachment(content, &computed);
           if (options_.validate_crcs && a.crc != 0 && a.crc != computed) {
-            return fail(at, name, "attachment '" + a.name + "': CRC " + hex32(computed) +
-                                      " does not match the stored " + hex32(a.crc));
+            return fail(at, name,
+                        "attachment '" + a.name + "': CRC " + hex32(computed) +
+                            " does not match the stored " + hex32(a.crc));
           }
           out.body = std::move(a);
           break;
@@ -509,8 +525,9 @@ bool StreamReader::read_top_level(StreamRecord& out) {
           mcap::DataEnd d = mcap::decode_data_end(content);
           if (options_.validate_crcs && d.data_section_crc != 0 &&
               d.data_section_crc != file_crc_.value()) {
-            return fail(at, name, "data section CRC " + hex32(file_crc_.value()) +
-                                      " does not match the stored " + hex32(d.data_section_crc));
+            return fail(at, name,
+                        "data section CRC " + hex32(file_crc_.value()) +
+                            " does not match the stored " + hex32(d.data_section_crc));
           }
           out.body = d;
           state_ = State::kSummary;
@@ -541,30 +558,32 @@ bool StreamReader::read_top_level(StreamRecord& out) {
           mcap::Footer f = mcap::decode_footer(content);
           if (f.summary_start != 0) {
             if (!summary || f.summary_start != summary_start_) {
-              return fail(at, name, "summary_start " + u64s(f.summary_start) +
-                                        " is not where the summary section begins (" +
-                                        (summary ? u64s(summary_start_) : std::string("no DataEnd")) +
-                                        ")");
+              return fail(at, name,
+                          "summary_start " + u64s(f.summary_start) +
+                              " is not where the summary section begins (" +
+                              (summary ? u64s(summary_start_) : std::string("no DataEnd")) + ")");
             }
             if (f.summary_offset_start != 0 &&
                 (f.summary_offset_start < f.summary_start || f.summary_offset_start > at)) {
-              return fail(at, name, "summary_offset_start " + u64s(f.summary_offset_start) +
-                                        " lies outside the summary section");
+              return fail(at, name,
+                          "summary_offset_start " + u64s(f.summary_offset_start) +
+                              " lies outside the summary section");
             }
             if (options_.validate_crcs && f.summary_crc != 0) {
               Crc32 crc = summary_crc_;
               crc.update(prefix, sizeof prefix);
               crc.update(content.data(), std::min<size_t>(16, content.size()));
               if (crc.value() != f.summary_crc) {
-                return fail(at, name, "summary CRC " + hex32(crc.value()) +
-                                          " does not match the stored " + hex32(f.summary_crc));
+                return fail(at, name,
+                            "summary CRC " + hex32(crc.value()) + " does not match the stored " +
+                                hex32(f.summary_crc));
               }
             }
           }
           // The closing magic, and nothing after it.
           if (size - end < mcap::kMagic.size()) {
-            return fail(end, "closing magic", "the file ends " + u64s(size - end) +
-                                                  " bytes into the closing magic");
+            return fail(end, "closing magic",
+                        "the file ends " + u64s(size - end) + " bytes into the closing magic");
           }
           std::array<uint8_t, 8> magic{};
           if (!source_.read_at(end, magic.data(), magic.size())) {
@@ -616,20 +635,22 @@ bool IndexedReader::read_record_at(uint64_t offset, uint64_t expected_length, Op
   uint8_t prefix[mcap::kRecordPrefixBytes];
   if (!source_->read_at(offset, prefix, sizeof prefix)) return fail(offset, name, "read error");
   if (prefix[0] != static_cast<uint8_t>(expected)) {
-    return fail(offset, name, "the index points at a " + mcap::opcode_name(prefix[0]) +
-                                  " record, not a " + mcap::opcode_name(static_cast<uint8_t>(expected)));
+    return fail(offset, name,
+                "the index points at a " + mcap::opcode_name(prefix[0]) + " record, not a " +
+                    mcap::opcode_name(static_cast<uint8_t>(expected)));
   }
   const uint64_t len = mcap::load_u64_le(prefix + 1);
   if (len > options_.max_record_bytes) {
-    return fail(offset, name, "length " + u64s(len) + " exceeds the limit " +
-                                  u64s(options_.max_record_bytes));
+    return fail(offset, name,
+                "length " + u64s(len) + " exceeds the limit " + u64s(options_.max_record_bytes));
   }
   if (len > size - offset - mcap::kRecordPrefixBytes) {
     return fail(offset, name, "length " + u64s(len) + " runs past the end of the file");
   }
   if (expected_length != 0 && expected_length != len + mcap::kRecordPrefixBytes) {
-    return fail(offset, name, "the index says the record is " + u64s(expected_length) +
-                                  " bytes, it is " + u64s(len + mcap::kRecordPrefixBytes));
+    return fail(offset, name,
+                "the index says the record is " + u64s(expected_length) + " bytes, it is " +
+                    u64s(len + mcap::kRecordPrefixBytes));
   }
   content.resize(static_cast<size_t>(len));
   if (!source_->read_at(offset + mcap::kRecordPrefixBytes, content.data(), content.size())) {
@@ -669,14 +690,16 @@ bool IndexedReader::open(const ByteSource& source, ReaderOptions options) {
   if (!source.read_at(footer_offset, footer_bytes.data(), footer_bytes.size()) ||
       footer_bytes[0] != static_cast<uint8_t>(Opcode::kFooter) ||
       mcap::load_u64_le(footer_bytes.data() + 1) != 20) {
-    return fail(footer_offset, "Footer record", "no 20-byte Footer record before the closing magic");
+    return fail(footer_offset, "Footer record",
+                "no 20-byte Footer record before the closing magic");
   }
   footer_ = mcap::decode_footer(std::span<const uint8_t>(footer_bytes).subspan(9));
   if (footer_.summary_start == 0) {
     return fail(footer_offset, "Footer record",
                 "the file has no summary section; read it with StreamReader or recover()");
   }
-  if (footer_.summary_start < 8 + mcap::kRecordPrefixBytes || footer_.summary_start > footer_offset) {
+  if (footer_.summary_start < 8 + mcap::kRecordPrefixBytes ||
+      footer_.summary_start > footer_offset) {
     return fail(footer_offset, "Footer record",
                 "summary_start " + u64s(footer_.summary_start) + " lies outside the file body");
   }
@@ -709,52 +732,56 @@ bool IndexedReader::open(const ByteSource& source, ReaderOptions options) {
 
   uint64_t bad_offset = footer_.summary_start;
   std::string bad_record = "summary section";
-  auto err = walk_records(summary, [&](uint64_t off, uint8_t op, std::span<const uint8_t> body)
-                                       -> std::optional<std::string> {
-    bad_offset = footer_.summary_start + off;
-    bad_record = mcap::opcode_name(op) + " record";
-    try {
-      switch (static_cast<Opcode>(op)) {
-        case Opcode::kSchema: {
-          mcap::Schema s = mcap::decode_schema(body);
-          if (s.id == 0) break;
-          auto [it, added] = schemas_.emplace(s.id, s);
-          if (!added && !(it->second == s)) return "schema id " + u64s(s.id) + " defined twice differently";
-          break;
-        }
-        case Opcode::kChannel: {
-          mcap::Channel c = mcap::decode_channel(body);
-          auto [it, added] = channels_.emplace(c.id, c);
-          if (!added && !(it->second == c)) return "channel id " + u64s(c.id) + " defined twice differently";
-          break;
-        }
-        case Opcode::kChunkIndex:
-          chunk_indexes_.push_back(mcap::decode_chunk_index(body));
-          break;
-        case Opcode::kAttachmentIndex:
-          attachment_indexes_.push_back(mcap::decode_attachment_index(body));
-          break;
-        case Opcode::kMetadataIndex:
-          metadata_indexes_.push_back(mcap::decode_metadata_index(body));
-          break;
-        case Opcode::kStatistics:
-          if (statistics_) return std::string("a second Statistics record");
-          statistics_ = mcap::decode_statistics(body);
-          break;
-        case Opcode::kSummaryOffset:
-          (void)mcap::decode_summary_offset(body);
-          break;
-        default:
-          if (is_known_opcode(op)) {
-            return "a " + mcap::opcode_name(op) + " record is not allowed in the summary section";
+  auto err = walk_records(
+      summary,
+      [&](uint64_t off, uint8_t op, std::span<const uint8_t> body) -> std::optional<std::string> {
+        bad_offset = footer_.summary_start + off;
+        bad_record = mcap::opcode_name(op) + " record";
+        try {
+          switch (static_cast<Opcode>(op)) {
+            case Opcode::kSchema: {
+              mcap::Schema s = mcap::decode_schema(body);
+              if (s.id == 0) break;
+              auto [it, added] = schemas_.emplace(s.id, s);
+              if (!added && !(it->second == s))
+                return "schema id " + u64s(s.id) + " defined twice differently";
+              break;
+            }
+            case Opcode::kChannel: {
+              mcap::Channel c = mcap::decode_channel(body);
+              auto [it, added] = channels_.emplace(c.id, c);
+              if (!added && !(it->second == c))
+                return "channel id " + u64s(c.id) + " defined twice differently";
+              break;
+            }
+            case Opcode::kChunkIndex:
+              chunk_indexes_.push_back(mcap::decode_chunk_index(body));
+              break;
+            case Opcode::kAttachmentIndex:
+              attachment_indexes_.push_back(mcap::decode_attachment_index(body));
+              break;
+            case Opcode::kMetadataIndex:
+              metadata_indexes_.push_back(mcap::decode_metadata_index(body));
+              break;
+            case Opcode::kStatistics:
+              if (statistics_) return std::string("a second Statistics record");
+              statistics_ = mcap::decode_statistics(body);
+              break;
+            case Opcode::kSummaryOffset:
+              (void)mcap::decode_summary_offset(body);
+              break;
+            default:
+              if (is_known_opcode(op)) {
+                return "a " + mcap::opcode_name(op) +
+                       " record is not allowed in the summary section";
+              }
+              break;
           }
-          break;
-      }
-    } catch (const mcap::DecodeError& e) {
-      return std::string(e.what());
-    }
-    return std::nullopt;
-  });
+        } catch (const mcap::DecodeError& e) {
+          return std::string(e.what());
+        }
+        return std::nullopt;
+      });
   if (err) return fail(bad_offset, bad_record, *err);
 
   for (const auto& [id, c] : channels_) {
@@ -773,9 +800,9 @@ bool IndexedReader::open(const ByteSource& source, ReaderOptions options) {
     }
     for (const auto& [channel_id, off] : ci.message_index_offsets) {
       if (channels_.count(channel_id) == 0) {
-        return fail(ci.chunk_start_offset, "ChunkIndex record",
-                    "message index for channel " + u64s(channel_id) +
-                        ", which is not in the summary");
+        return fail(
+            ci.chunk_start_offset, "ChunkIndex record",
+            "message index for channel " + u64s(channel_id) + ", which is not in the summary");
       }
       const uint64_t lo = ci.chunk_start_offset + ci.chunk_length;
       if (off < lo || off - lo >= ci.message_index_length) {
@@ -803,13 +830,14 @@ bool IndexedReader::load_chunk(const mcap::ChunkIndex& index, size_t ordinal,
   } catch (const mcap::DecodeError& e) {
     return fail(at, "Chunk record", e.what());
   }
-  if (h.compressed_size != index.compressed_size || h.uncompressed_size != index.uncompressed_size ||
-      h.compression != index.compression) {
+  if (h.compressed_size != index.compressed_size ||
+      h.uncompressed_size != index.uncompressed_size || h.compression != index.compression) {
     return fail(at, "Chunk record", "sizes or compression differ from its ChunkIndex record");
   }
   std::vector<uint8_t> buffer;
   std::span<const uint8_t> records;
-  if (auto e = unpack_chunk(h, stored, options_, buffer, records)) return fail(at, "Chunk record", *e);
+  if (auto e = unpack_chunk(h, stored, options_, buffer, records))
+    return fail(at, "Chunk record", *e);
 
   auto in_range = [&](uint64_t t) { return t >= query.start_time_ns && t <= query.end_time_ns; };
   auto is_wanted = [&](uint16_t channel_id) {
@@ -829,37 +857,36 @@ bool IndexedReader::load_chunk(const mcap::ChunkIndex& index, size_t ordinal,
         return fail(mi_offset, "MessageIndex record", e.what());
       }
       if (mi.channel_id != channel_id) {
-        return fail(mi_offset, "MessageIndex record",
-                    "is for channel " + u64s(mi.channel_id) + ", the ChunkIndex says " +
-                        u64s(channel_id));
+        return fail(
+            mi_offset, "MessageIndex record",
+            "is for channel " + u64s(mi.channel_id) + ", the ChunkIndex says " + u64s(channel_id));
       }
       for (const auto& [t, off] : mi.records) {
         if (!in_range(t)) continue;
         const std::string where = "MessageIndex record";
         if (off > records.size() || records.size() - off < mcap::kRecordPrefixBytes ||
             records[off] != static_cast<uint8_t>(Opcode::kMessage)) {
-          return fail(mi_offset, where, "entry at chunk offset " + u64s(off) +
-                                            " does not point at a Message record in the chunk at " +
-                                            u64s(at));
+          return fail(mi_offset, where,
+                      "entry at chunk offset " + u64s(off) +
+                          " does not point at a Message record in the chunk at " + u64s(at));
         }
         const uint64_t len = mcap::load_u64_le(records.data() + off + 1);
         if (len > records.size() - off - mcap::kRecordPrefixBytes) {
-          return fail(at, "Chunk record", "Message at chunk offset " + u64s(off) +
-                                              " runs past the end of the chunk");
+          return fail(at, "Chunk record",
+                      "Message at chunk offset " + u64s(off) + " runs past the end of the chunk");
         }
         mcap::Message m;
         try {
           m = mcap::decode_message(
               records.subspan(off + mcap::kRecordPrefixBytes, static_cast<size_t>(len)));
         } catch (const mcap::DecodeError& e) {
-          return fail(at, "Chunk record",
-                      "Message at chunk offset " + u64s(off) + ": " + e.what());
+          return fail(at, "Chunk record", "Message at chunk offset " + u64s(off) + ": " + e.what());
         }
         if (m.channel_id != channel_id || m.log_time_ns != t) {
-          return fail(mi_offset, where, "entry (" + u64s(t) + ", " + u64s(off) +
-                                            ") disagrees with the message it points at (channel " +
-                                            u64s(m.channel_id) + ", log time " +
-                                            u64s(m.log_time_ns) + ")");
+          return fail(mi_offset, where,
+                      "entry (" + u64s(t) + ", " + u64s(off) +
+                          ") disagrees with the message it points at (channel " +
+                          u64s(m.channel_id) + ", log time " + u64s(m.log_time_ns) + ")");
         }
         out.push_back({t, ordinal, off, std::move(m)});
       }
@@ -867,24 +894,25 @@ bool IndexedReader::load_chunk(const mcap::ChunkIndex& index, size_t ordinal,
     return true;
   }
 
-  auto err = walk_records(records, [&](uint64_t off, uint8_t op, std::span<const uint8_t> body)
-                                       -> std::optional<std::string> {
-    if (op != static_cast<uint8_t>(Opcode::kMessage)) return std::nullopt;
-    try {
-      mcap::Message m = mcap::decode_message(body);
-      if (channels_.count(m.channel_id) == 0) {
-        return "Message at chunk offset " + u64s(off) + " on channel " + u64s(m.channel_id) +
-               ", which is not in the summary";
-      }
-      if (is_wanted(m.channel_id) && in_range(m.log_time_ns)) {
-        const uint64_t t = m.log_time_ns;
-        out.push_back({t, ordinal, off, std::move(m)});
-      }
-    } catch (const mcap::DecodeError& e) {
-      return "Message at chunk offset " + u64s(off) + ": " + e.what();
-    }
-    return std::nullopt;
-  });
+  auto err = walk_records(
+      records,
+      [&](uint64_t off, uint8_t op, std::span<const uint8_t> body) -> std::optional<std::string> {
+        if (op != static_cast<uint8_t>(Opcode::kMessage)) return std::nullopt;
+        try {
+          mcap::Message m = mcap::decode_message(body);
+          if (channels_.count(m.channel_id) == 0) {
+            return "Message at chunk offset " + u64s(off) + " on channel " + u64s(m.channel_id) +
+                   ", which is not in the summary";
+          }
+          if (is_wanted(m.channel_id) && in_range(m.log_time_ns)) {
+            const uint64_t t = m.log_time_ns;
+            out.push_back({t, ordinal, off, std::move(m)});
+          }
+        } catch (const mcap::DecodeError& e) {
+          return "Message at chunk offset " + u64s(off) + ": " + e.what();
+        }
+        return std::nullopt;
+      });
   if (err) return fail(at, "Chunk record", *err);
   return true;
 }
@@ -899,12 +927,14 @@ bool IndexedReader::read_messages(const std::function<void(const MessageView&)>&
   }
   std::vector<const mcap::ChunkIndex*> chunks;
   for (const auto& ci : chunk_indexes_) {
-    if (ci.message_end_time_ns < query.start_time_ns || ci.message_start_time_ns > query.end_time_ns) {
+    if (ci.message_end_time_ns < query.start_time_ns ||
+        ci.message_start_time_ns > query.end_time_ns) {
       continue;
     }
     if (!ci.message_index_offsets.empty()) {
       bool any = false;
-      for (const auto& [channel_id, off] : ci.message_index_offsets) any = any || wanted[channel_id];
+      for (const auto& [channel_id, off] : ci.message_index_offsets)
+        any = any || wanted[channel_id];
       if (!any) continue;
     }
     chunks.push_back(&ci);
@@ -946,7 +976,8 @@ bool IndexedReader::read_messages(const std::function<void(const MessageView&)>&
 
 std::optional<mcap::Metadata> IndexedReader::read_metadata(const mcap::MetadataIndex& index) {
   std::vector<uint8_t> content;
-  if (source_ == nullptr || !read_record_at(index.offset, index.length, Opcode::kMetadata, content)) {
+  if (source_ == nullptr ||
+      !read_record_at(index.offset, index.length, Opcode::kMetadata, content)) {
     return std::nullopt;
   }
   try {
@@ -984,9 +1015,9 @@ std::optional<mcap::Attachment> IndexedReader::read_attachment(const mcap::Attac
 std::string RecoverReport::summary() const {
   std::string s = "read " + u64s(valid_bytes) + " of " + u64s(input_bytes) + " bytes (" +
                   (input_complete ? "complete file" : "incomplete file") + "); recovered " +
-                  u64s(messages) + " messages from " + u64s(chunks) + " chunks, " +
-                  u64s(channels) + " channels, " + u64s(schemas) + " schemas, " +
-                  u64s(metadata) + " metadata, " + u64s(attachments) + " attachments";
+                  u64s(messages) + " messages from " + u64s(chunks) + " chunks, " + u64s(channels) +
+                  " channels, " + u64s(schemas) + " schemas, " + u64s(metadata) + " metadata, " +
+                  u64s(attachments) + " attachments";
   if (damaged_chunks > 0) s += "; skipped " + u64s(damaged_chunks) + " damaged chunks";
   if (stop_error) s += "; stopped at: " + stop_error->message();
   return s;

@@ -3,10 +3,11 @@
 //
 // Every record is checked: framing (opcode, length against what is left in the file and against
 // ReaderOptions' bounds), field lengths, record order (Header first, DataEnd, summary-only records,
-// Footer, closing magic), references (a Message's channel, a Channel's schema), CRCs (chunk records,
-// attachments, the data section, the summary) and decompression (never more than the declared,
-// bounded, uncompressed size). Bad input gives a FormatError naming the file offset and the record;
-// nothing is trusted before it is checked, so hostile input costs at most the configured bounds.
+// Footer, closing magic), references (a Message's channel, a Channel's schema), CRCs (chunk
+// records, attachments, the data section, the summary) and decompression (never more than the
+// declared, bounded, uncompressed size). Bad input gives a FormatError naming the file offset and
+// the record; nothing is trusted before it is checked, so hostile input costs at most the
+// configured bounds.
 #pragma once
 
 #include <cstdint>
@@ -92,12 +93,12 @@ struct MessageView {
 // One record as the streaming reader yields it. Records inside a chunk come right after the
 // chunk's own ChunkHeader record, with in_chunk set.
 struct StreamRecord {
-  using Body = std::variant<std::monostate,  // an unknown opcode, skipped
-                            mcap::Header, mcap::Footer, mcap::Schema, mcap::Channel, mcap::Message,
-                            mcap::ChunkHeader, mcap::MessageIndex, mcap::ChunkIndex,
-                            mcap::Attachment, mcap::AttachmentIndex, mcap::Statistics,
-                            mcap::Metadata, mcap::MetadataIndex, mcap::SummaryOffset,
-                            mcap::DataEnd>;
+  using Body =
+      std::variant<std::monostate,  // an unknown opcode, skipped
+                   mcap::Header, mcap::Footer, mcap::Schema, mcap::Channel, mcap::Message,
+                   mcap::ChunkHeader, mcap::MessageIndex, mcap::ChunkIndex, mcap::Attachment,
+                   mcap::AttachmentIndex, mcap::Statistics, mcap::Metadata, mcap::MetadataIndex,
+                   mcap::SummaryOffset, mcap::DataEnd>;
   uint64_t offset = 0;  // file offset of the record, or of its chunk when in_chunk
   uint8_t opcode = 0;
   bool in_chunk = false;
@@ -187,14 +188,13 @@ class IndexedReader {
   const std::vector<mcap::MetadataIndex>& metadata_indexes() const { return metadata_indexes_; }
 
   struct Query {
-    std::vector<std::string> topics;  // empty: all
-    uint64_t start_time_ns = 0;       // inclusive
+    std::vector<std::string> topics;    // empty: all
+    uint64_t start_time_ns = 0;         // inclusive
     uint64_t end_time_ns = UINT64_MAX;  // inclusive
   };
   // Calls on_message for every message that matches, in log-time order (ties in file order).
   // False (see error()) when a chunk or its index is damaged; messages before it were delivered.
-  bool read_messages(const std::function<void(const MessageView&)>& on_message,
-                     const Query& query);
+  bool read_messages(const std::function<void(const MessageView&)>& on_message, const Query& query);
   bool read_messages(const std::function<void(const MessageView&)>& on_message) {
     return read_messages(on_message, Query{});
   }
@@ -233,11 +233,11 @@ class IndexedReader {
 
 struct RecoverReport {
   uint64_t input_bytes = 0;
-  uint64_t valid_bytes = 0;      // how far the input was read and validated
-  bool input_complete = false;   // the input had its Footer and closing magic
-  uint64_t messages = 0;         // written to the output
-  uint64_t chunks = 0;           // complete, valid chunks read from the input
-  uint64_t damaged_chunks = 0;   // chunks skipped for bad content (see skipped)
+  uint64_t valid_bytes = 0;     // how far the input was read and validated
+  bool input_complete = false;  // the input had its Footer and closing magic
+  uint64_t messages = 0;        // written to the output
+  uint64_t chunks = 0;          // complete, valid chunks read from the input
+  uint64_t damaged_chunks = 0;  // chunks skipped for bad content (see skipped)
   uint64_t schemas = 0;
   uint64_t channels = 0;
   uint64_t attachments = 0;

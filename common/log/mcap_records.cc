@@ -79,8 +79,9 @@ class Cursor {
   void need(size_t n, const char* field) const {
     if (n > left()) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "field '%s' needs %zu bytes but only %zu are left in the record",
-                    field, n, left());
+      std::snprintf(buf, sizeof buf,
+                    "field '%s' needs %zu bytes but only %zu are left in the record", field, n,
+                    left());
       throw DecodeError(buf);
     }
   }
@@ -164,21 +165,36 @@ class Cursor {
 
 std::string opcode_name(uint8_t opcode) {
   switch (static_cast<Opcode>(opcode)) {
-    case Opcode::kHeader: return "Header";
-    case Opcode::kFooter: return "Footer";
-    case Opcode::kSchema: return "Schema";
-    case Opcode::kChannel: return "Channel";
-    case Opcode::kMessage: return "Message";
-    case Opcode::kChunk: return "Chunk";
-    case Opcode::kMessageIndex: return "MessageIndex";
-    case Opcode::kChunkIndex: return "ChunkIndex";
-    case Opcode::kAttachment: return "Attachment";
-    case Opcode::kAttachmentIndex: return "AttachmentIndex";
-    case Opcode::kStatistics: return "Statistics";
-    case Opcode::kMetadata: return "Metadata";
-    case Opcode::kMetadataIndex: return "MetadataIndex";
-    case Opcode::kSummaryOffset: return "SummaryOffset";
-    case Opcode::kDataEnd: return "DataEnd";
+    case Opcode::kHeader:
+      return "Header";
+    case Opcode::kFooter:
+      return "Footer";
+    case Opcode::kSchema:
+      return "Schema";
+    case Opcode::kChannel:
+      return "Channel";
+    case Opcode::kMessage:
+      return "Message";
+    case Opcode::kChunk:
+      return "Chunk";
+    case Opcode::kMessageIndex:
+      return "MessageIndex";
+    case Opcode::kChunkIndex:
+      return "ChunkIndex";
+    case Opcode::kAttachment:
+      return "Attachment";
+    case Opcode::kAttachmentIndex:
+      return "AttachmentIndex";
+    case Opcode::kStatistics:
+      return "Statistics";
+    case Opcode::kMetadata:
+      return "Metadata";
+    case Opcode::kMetadataIndex:
+      return "MetadataIndex";
+    case Opcode::kSummaryOffset:
+      return "SummaryOffset";
+    case Opcode::kDataEnd:
+      return "DataEnd";
   }
   char buf[40];
   std::snprintf(buf, sizeof buf, "opcode 0x%02X (unknown)", opcode);

@@ -54,11 +54,11 @@ struct Header {
 struct Footer {
   uint64_t summary_start = 0;         // file offset of the first summary record, 0 if none
   uint64_t summary_offset_start = 0;  // file offset of the first Summary Offset record, 0 if none
-  uint32_t summary_crc = 0;           // CRC from summary_start through summary_offset_start, 0 = none
+  uint32_t summary_crc = 0;  // CRC from summary_start through summary_offset_start, 0 = none
 };
 
 struct Schema {
-  uint16_t id = 0;  // never 0
+  uint16_t id = 0;       // never 0
   std::string name;      // "geometry_msgs/msg/PoseStamped"
   std::string encoding;  // "ros2msg"
   std::vector<uint8_t> data;
@@ -101,8 +101,8 @@ struct MessageIndex {
 struct ChunkIndex {
   uint64_t message_start_time_ns = 0;
   uint64_t message_end_time_ns = 0;
-  uint64_t chunk_start_offset = 0;  // file offset of the Chunk record
-  uint64_t chunk_length = 0;        // whole record, opcode and length included
+  uint64_t chunk_start_offset = 0;                     // file offset of the Chunk record
+  uint64_t chunk_length = 0;                           // whole record, opcode and length included
   std::map<uint16_t, uint64_t> message_index_offsets;  // channel id -> file offset
   uint64_t message_index_length = 0;
   std::string compression;

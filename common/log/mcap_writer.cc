@@ -76,7 +76,8 @@ void McapWriter::require_open(const char* what) const {
 
 void McapWriter::open(const std::filesystem::path& path, std::string_view profile,
                       std::string_view library, const McapWriterOptions& options) {
-  if (fd_ >= 0) throw std::logic_error("McapWriter::open: a file is already open: " + path_.string());
+  if (fd_ >= 0)
+    throw std::logic_error("McapWriter::open: a file is already open: " + path_.string());
   options.validate();
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw std::system_error(errno, std::generic_category(), "creating " + path.string());
@@ -127,9 +128,10 @@ uint16_t McapWriter::add_schema(std::string_view name, std::string_view encoding
   require_open("add_schema");
   if (options_.enforce_profile && profile_ == "ros2" && encoding != "ros2msg" &&
       encoding != "ros2idl") {
-    throw std::invalid_argument("McapWriter::add_schema: profile ros2 needs schema encoding "
-                                "'ros2msg' or 'ros2idl', got '" + std::string(encoding) +
-                                "' for schema '" + std::string(name) + "'");
+    throw std::invalid_argument(
+        "McapWriter::add_schema: profile ros2 needs schema encoding "
+        "'ros2msg' or 'ros2idl', got '" +
+        std::string(encoding) + "' for schema '" + std::string(name) + "'");
   }
   for (const auto& s : schemas_) {
     if (s.name == name && s.encoding == encoding &&
@@ -171,18 +173,21 @@ uint16_t McapWriter::add_channel(uint16_t schema_id, std::string_view topic,
   }
   if (options_.enforce_profile && profile_ == "ros2") {
     if (schema_id == 0) {
-      throw std::invalid_argument("McapWriter::add_channel: profile ros2 needs a schema for topic '" +
-                                  std::string(topic) + "'");
+      throw std::invalid_argument(
+          "McapWriter::add_channel: profile ros2 needs a schema for topic '" + std::string(topic) +
+          "'");
     }
     if (message_encoding != "cdr") {
-      throw std::invalid_argument("McapWriter::add_channel: profile ros2 needs message encoding "
-                                  "'cdr' for topic '" + std::string(topic) + "', got '" +
-                                  std::string(message_encoding) + "'");
+      throw std::invalid_argument(
+          "McapWriter::add_channel: profile ros2 needs message encoding "
+          "'cdr' for topic '" +
+          std::string(topic) + "', got '" + std::string(message_encoding) + "'");
     }
     if (metadata.count("offered_qos_profiles") == 0) {
-      throw std::invalid_argument("McapWriter::add_channel: profile ros2 needs channel metadata "
-                                  "'offered_qos_profiles' for topic '" + std::string(topic) +
-                                  "' (see Ros2Qos::to_offered_qos_yaml)");
+      throw std::invalid_argument(
+          "McapWriter::add_channel: profile ros2 needs channel metadata "
+          "'offered_qos_profiles' for topic '" +
+          std::string(topic) + "' (see Ros2Qos::to_offered_qos_yaml)");
     }
   }
   if (channels_.size() >= std::numeric_limits<uint16_t>::max()) {
@@ -320,9 +325,8 @@ void McapWriter::add_attachment(std::string_view name, std::string_view media_ty
   a.data.assign(data.begin(), data.end());
   scratch_.clear();
   mcap::append_record(scratch_, a);
-  attachment_indexes_.push_back(
-      {file_offset_, scratch_.size(), a.log_time_ns, a.create_time_ns, a.data.size(), a.name,
-       a.media_type});
+  attachment_indexes_.push_back({file_offset_, scratch_.size(), a.log_time_ns, a.create_time_ns,
+                                 a.data.size(), a.name, a.media_type});
   write_out(scratch_);
   stats_.attachment_count = static_cast<uint32_t>(attachment_indexes_.size());
 }
@@ -347,21 +351,29 @@ void McapWriter::close() {
       groups.push_back({static_cast<uint8_t>(op), summary_start + begin, out.size() - begin});
     }
   };
-  group(mcap::Opcode::kSchema, [&] { for (const auto& s : schemas_) mcap::append_record(out, s); });
-  group(mcap::Opcode::kChannel, [&] { for (const auto& c : channels_) mcap::append_record(out, c); });
+  group(mcap::Opcode::kSchema, [&] {
+    for (const auto& s : schemas_) mcap::append_record(out, s);
+  });
+  group(mcap::Opcode::kChannel, [&] {
+    for (const auto& c : channels_) mcap::append_record(out, c);
+  });
   group(mcap::Opcode::kStatistics, [&] { mcap::append_record(out, stats_); });
-  group(mcap::Opcode::kChunkIndex,
-        [&] { for (const auto& c : chunk_indexes_) mcap::append_record(out, c); });
-  group(mcap::Opcode::kAttachmentIndex,
-        [&] { for (const auto& a : attachment_indexes_) mcap::append_record(out, a); });
-  group(mcap::Opcode::kMetadataIndex,
-        [&] { for (const auto& m : metadata_indexes_) mcap::append_record(out, m); });
+  group(mcap::Opcode::kChunkIndex, [&] {
+    for (const auto& c : chunk_indexes_) mcap::append_record(out, c);
+  });
+  group(mcap::Opcode::kAttachmentIndex, [&] {
+    for (const auto& a : attachment_indexes_) mcap::append_record(out, a);
+  });
+  group(mcap::Opcode::kMetadataIndex, [&] {
+    for (const auto& m : metadata_indexes_) mcap::append_record(out, m);
+  });
   const uint64_t summary_offset_start = summary_start + out.size();
   for (const auto& g : groups) mcap::append_record(out, g);
   mcap::append_record(out, mcap::Footer{summary_start, summary_offset_start, 0});
   // The summary CRC covers everything from summary_start to the Footer's summary_crc field.
   const uint32_t summary_crc = crc32(out.data(), out.size() - 4);
-  for (int i = 0; i < 4; ++i) out[out.size() - 4 + i] = static_cast<uint8_t>(summary_crc >> (8 * i));
+  for (int i = 0; i < 4; ++i)
+    out[out.size() - 4 + i] = static_cast<uint8_t>(summary_crc >> (8 * i));
   out.insert(out.end(), mcap::kMagic.begin(), mcap::kMagic.end());
   write_out(out);
 

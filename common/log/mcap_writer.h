@@ -90,7 +90,8 @@ class McapWriter {
   uint16_t add_channel(uint16_t schema_id, std::string_view topic,
                        std::string_view message_encoding, const mcap::KeyValueMap& metadata);
 
-  // Appends one message. Times are ns in the log's clock (>= 0); sequence is the publisher's counter.
+  // Appends one message. Times are ns in the log's clock (>= 0); sequence is the publisher's
+  // counter.
   void write(uint16_t channel_id, uint32_t sequence, int64_t log_time_ns, int64_t publish_time_ns,
              std::span<const uint8_t> data);
 

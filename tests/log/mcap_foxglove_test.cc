@@ -71,7 +71,8 @@ std::string json_number(double v) {
 }
 
 // Copies the package files into the build folder and installs node_modules when they are missing
-// or were installed from another package-lock.json. Returns an empty string on success, else why not.
+// or were installed from another package-lock.json. Returns an empty string on success, else why
+// not.
 std::string prepare_node_modules(const fs::path& src, const fs::path& work) {
   fs::create_directories(work);
   for (const char* f : {"package.json", "package-lock.json", "read_mcap.mjs"}) {
@@ -134,7 +135,8 @@ Sample write_sample(const fs::path& file) {
   const int64_t t0_ns = 1'718'000'000'123'456'789;
   for (int k = 0; k < 300; ++k) {
     const int64_t t = t0_ns + k * 5'000'000;
-    // std_msgs/UInt8MultiArray: layout {dim: [] (u32 0), data_offset u32}, data: u32 length + bytes.
+    // std_msgs/UInt8MultiArray: layout {dim: [] (u32 0), data_offset u32}, data: u32 length +
+    // bytes.
     std::vector<uint8_t> imu = {0x00, 0x01, 0x00, 0x00, 0, 0, 0, 0, 0, 0, 0, 0, 4, 0, 0, 0};
     for (int b = 0; b < 4; ++b) imu.push_back(static_cast<uint8_t>(k + b));
     w.write(imu_ch, static_cast<uint32_t>(out.n_imu++), t, t, imu);
@@ -153,7 +155,8 @@ Sample write_sample(const fs::path& file) {
     }
   }
   out.calibration = "camera: zr300_fisheye\nT_b_c: [0.05, 0, 0.02]\n";
-  w.add_attachment("calibration.yaml", "application/yaml", test::as_bytes(out.calibration), t0_ns, 0);
+  w.add_attachment("calibration.yaml", "application/yaml", test::as_bytes(out.calibration), t0_ns,
+                   0);
   w.close();
   out.chunk_count = w.statistics().chunk_count;
   return out;

@@ -88,7 +88,8 @@ TEST(Truncation, EveryCutOfTheLastPartIsReportedAndRecovered) {
     // Recovery: exactly the messages of the chunks that are complete in the prefix.
     uint64_t want = 0;
     for (size_t i = 0; i < chunks.size(); ++i) {
-      if (chunks[i].chunk_start_offset + chunks[i].chunk_length <= cut) want = messages_through_chunk[i];
+      if (chunks[i].chunk_start_offset + chunks[i].chunk_length <= cut)
+        want = messages_through_chunk[i];
     }
     std::filesystem::remove(out_path);  // a new file, not an overwrite (which ext4 flushes)
     const RecoverReport rep = recover(src, out_path, recover_options);
@@ -126,10 +127,10 @@ std::vector<uint8_t> kill_payload(uint32_t i) {
 TEST(KillNine, AWriterKilledMidFlightLosesAtMostTheOpenChunk) {
   test::TempDir dir;
   const auto path = dir / "killed.mcap";
-  constexpr int64_t kStepNs = 1'000'000;             // one message per ms of log time
-  constexpr int64_t kChunkNs = 100'000'000;          // 100 messages per chunk
+  constexpr int64_t kStepNs = 1'000'000;     // one message per ms of log time
+  constexpr int64_t kChunkNs = 100'000'000;  // 100 messages per chunk
   constexpr uint64_t kPerChunk = kChunkNs / kStepNs;
-  constexpr uint64_t kKillAfter = 5'000;             // messages written before the kill
+  constexpr uint64_t kKillAfter = 5'000;  // messages written before the kill
 
   // Shared with the child: how many write() calls have returned.
   void* shared = ::mmap(nullptr, sizeof(std::atomic<uint64_t>), PROT_READ | PROT_WRITE,
@@ -209,14 +210,18 @@ TEST(KillNine, AWriterKilledMidFlightLosesAtMostTheOpenChunk) {
 std::vector<uint8_t> mutate(std::vector<uint8_t> b, std::mt19937& rng, int mode) {
   auto pos = [&] { return static_cast<size_t>(rng() % b.size()); };
   switch (mode) {
-    case 0: b[pos()] ^= static_cast<uint8_t>(1u << (rng() % 8)); break;  // one bit
+    case 0:
+      b[pos()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+      break;   // one bit
     case 1: {  // a run of random bytes
       const size_t p = pos();
       const size_t n = std::min<size_t>(1 + rng() % 64, b.size() - p);
       for (size_t k = 0; k < n; ++k) b[p + k] = static_cast<uint8_t>(rng());
       break;
     }
-    case 2: b.resize(pos()); break;  // a cut
+    case 2:
+      b.resize(pos());
+      break;   // a cut
     case 3: {  // inserted bytes
       const size_t p = pos();
       std::vector<uint8_t> ins(1 + rng() % 16);

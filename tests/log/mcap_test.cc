@@ -49,11 +49,11 @@ TEST(McapRecords, LayoutOfAMessageRecordIsExact) {
   mcap::append_message_record(out, 0x0102, 0x03040506, 0x1122334455667788ull, 9, payload);
   const std::vector<uint8_t> expected = {
       0x05,                                            // opcode
-      24, 0, 0, 0, 0, 0, 0, 0,                         // content length 2+4+8+8+2
+      24,   0,    0,    0,    0,    0,    0,    0,     // content length 2+4+8+8+2
       0x02, 0x01,                                      // channel id
       0x06, 0x05, 0x04, 0x03,                          // sequence
       0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // log time
-      9, 0, 0, 0, 0, 0, 0, 0,                          // publish time
+      9,    0,    0,    0,    0,    0,    0,    0,     // publish time
       0xAA, 0xBB};
   EXPECT_EQ(out, expected);
 }
@@ -352,7 +352,8 @@ TEST(McapCrc, CorruptCompressedChunkIsReportedAtTheChunk) {
   ASSERT_TRUE(err.has_value());
   EXPECT_EQ(err->offset, ci.chunk_start_offset);
   EXPECT_EQ(err->record, "Chunk record");
-  EXPECT_NE(err->message().find("offset " + std::to_string(ci.chunk_start_offset)), std::string::npos);
+  EXPECT_NE(err->message().find("offset " + std::to_string(ci.chunk_start_offset)),
+            std::string::npos);
 
   MemorySource src(l.bytes);
   IndexedReader r;
@@ -468,7 +469,8 @@ TEST(McapValidation, DecompressionNeverWritesPastTheDeclaredSize) {
   EXPECT_NE(err->detail.find("zstd decompression failed"), std::string::npos) << err->message();
   err = stream_error(file_with(records.size() + 100));
   ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->detail.find("decompressed to " + std::to_string(records.size())), std::string::npos)
+  EXPECT_NE(err->detail.find("decompressed to " + std::to_string(records.size())),
+            std::string::npos)
       << err->message();
   // The right size reads, up to the missing Footer.
   err = stream_error(file_with(records.size()));
@@ -484,7 +486,8 @@ TEST(McapValidation, NotAnMcapFileAndTruncationAreNamed) {
   EXPECT_EQ(err->record, "magic");
 
   Layout l = sample(Compression::kZstd);
-  std::vector<uint8_t> cut(l.bytes.begin(), l.bytes.begin() + static_cast<long>(l.chunks[1].chunk_start_offset + 100));
+  std::vector<uint8_t> cut(
+      l.bytes.begin(), l.bytes.begin() + static_cast<long>(l.chunks[1].chunk_start_offset + 100));
   err = stream_error(cut);
   ASSERT_TRUE(err.has_value());
   EXPECT_EQ(err->offset, l.chunks[1].chunk_start_offset);

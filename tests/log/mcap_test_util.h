@@ -152,12 +152,12 @@ inline std::vector<ExpectedMessage> write_sample_log(const std::filesystem::path
   w.open(path, "ros2", "kestrel-test", options);
   const uint16_t pose_schema =
       w.add_schema("geometry_msgs/msg/PoseStamped", "ros2msg", pose_stamped_schema_text());
-  const uint16_t raw_schema = w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg",
-                                           std::string_view("uint8[] data\n"));
+  const uint16_t raw_schema =
+      w.add_schema("std_msgs/msg/UInt8MultiArray", "ros2msg", std::string_view("uint8[] data\n"));
   const uint16_t pose_ch = w.add_channel(pose_schema, "/kestrel/pose", "cdr",
                                          ros2_channel_metadata(Ros2Qos::default_profile()));
-  const uint16_t imu_ch =
-      w.add_channel(raw_schema, "/kestrel/imu_raw", "cdr", ros2_channel_metadata(Ros2Qos::sensor_data()));
+  const uint16_t imu_ch = w.add_channel(raw_schema, "/kestrel/imu_raw", "cdr",
+                                        ros2_channel_metadata(Ros2Qos::sensor_data()));
   const uint16_t status_ch = w.add_channel(raw_schema, "/kestrel/status", "cdr",
                                            ros2_channel_metadata(Ros2Qos::default_profile()));
   w.add_metadata("kestrel.config", {{"estimator.rate_hz", "200"}, {"vehicle", "m100"}});
@@ -171,8 +171,8 @@ inline std::vector<ExpectedMessage> write_sample_log(const std::filesystem::path
     auto emit = [&](uint16_t ch, const std::string& topic, uint32_t& seq,
                     std::vector<uint8_t> data) {
       w.write(ch, seq, t, t - 1000, data);
-      out.push_back({topic, seq, static_cast<uint64_t>(t), static_cast<uint64_t>(t - 1000),
-                     std::move(data)});
+      out.push_back(
+          {topic, seq, static_cast<uint64_t>(t), static_cast<uint64_t>(t - 1000), std::move(data)});
       ++seq;
     };
     {
