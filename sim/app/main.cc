@@ -93,8 +93,11 @@ int run(const Options& opt) {
     if (control) control->service(handler);
   };
 
+  char factor[32];
+  std::snprintf(factor, sizeof factor, "%g", opt.realtime_factor);
   const std::string mode = lockstep ? "lockstep on " + opt.lockstep
-                                    : "real time x" + std::to_string(opt.realtime_factor);
+                           : opt.realtime_factor > 0.0 ? std::string("real time x") + factor
+                                                       : std::string("as fast as possible");
   if (opt.json) {
     std::cout << nlohmann::json{{"event", "started"}, {"vehicle", opt.vehicle}, {"pty", pty.slave_path()},
                                 {"pty_link", link}, {"clock", info.clock}, {"lockstep", opt.lockstep},
