@@ -368,6 +368,23 @@ TEST(Participant, FindsLoopbackConfig) {
   EXPECT_NE(path.find("config/cyclonedds-loopback.xml"), std::string::npos) << path;
 }
 
+TEST(Participant, SetsLoopbackConfigOnlyWhenUnset) {
+  const char* before = std::getenv("CYCLONEDDS_URI");
+  const std::string saved = before != nullptr ? before : "";
+  ::unsetenv("CYCLONEDDS_URI");
+  const std::string uri = dds::ensure_default_config();
+  EXPECT_EQ(uri, "file://" + dds::default_config_path());
+  ASSERT_NE(std::getenv("CYCLONEDDS_URI"), nullptr);
+  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), uri);
+  ::setenv("CYCLONEDDS_URI", "file:///users/own.xml", 1);
+  EXPECT_EQ(dds::ensure_default_config(), "file:///users/own.xml");  // never overridden
+  if (before != nullptr) {
+    ::setenv("CYCLONEDDS_URI", saved.c_str(), 1);
+  } else {
+    ::unsetenv("CYCLONEDDS_URI");
+  }
+}
+
 TEST(Qos, PresetsPinXcdr1) {
   for (auto p : {msgs::QosProfile::kDefault, msgs::QosProfile::kSensorData, msgs::QosProfile::kLatched}) {
     const dds::Qos q = dds::make_qos(p);

@@ -264,6 +264,15 @@ TEST(Status, EveryVehicleOnTheDomain) {
   EXPECT_NE(table.out.find("frames ok"), std::string::npos);
 }
 
+TEST(Status, WatchPrintsUpdatesAsJsonLines) {
+  Vehicle v("gcs_watch");
+  const Output o = run({"status", "--vehicle", "gcs_watch", "--watch", "--timeout", "2", "--json"});
+  EXPECT_EQ(o.code, kExitOk) << o.err;
+  const auto lines = o.lines();
+  ASSERT_GE(lines.size(), 1u);
+  for (const std::string& l : lines) EXPECT_EQ(nlohmann::json::parse(l)["vehicle"], "gcs_watch");
+}
+
 TEST(Status, JsonOfInvalidValues) {
   kestrel::dds::Sample<kestrel::msgs::VehicleStatus> s;
   s->battery_pct = NAN;
