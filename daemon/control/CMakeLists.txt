@@ -9,3 +9,7 @@ kestrel_library(kestrel_nmpc
   DEPS Eigen3::Eigen kestrel_control_yaml)
 
 kestrel_benchmark(kestrel_nmpc_benchmark SOURCES nmpc_benchmark.cc DEPS kestrel_nmpc)
+
+kestrel_library(kestrel_disturbance_observer
+  SOURCES disturbance_observer.cc
+  DEPS Eigen3::Eigen kestrel_control_yaml)
