@@ -5,6 +5,10 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
+
+#include "common/n1/commands.h"
+#include "common/n1/frame.h"
 
 namespace kestrel::daemon {
 namespace {
@@ -33,6 +37,30 @@ TEST(Setpoint, ExampleFrameSigns) {
   EXPECT_FLOAT_EQ(cmd.z, 42.5f);
   EXPECT_FLOAT_EQ(cmd.yaw, 10.0f);
   EXPECT_FALSE(clamped.any());
+}
+
+// The same setpoint, encoded as a session-0 frame with SEQ 0x42, is n1-protocol.md's example byte
+// for byte.
+TEST(Setpoint, ExampleFrameBytes) {
+  AttitudeThrustSetpoint sp;
+  sp.roll_rad = 5.0 * kRadPerDeg;
+  sp.pitch_rad = 3.0 * kRadPerDeg;
+  sp.yaw_rate_radps = -10.0 * kRadPerDeg;
+  sp.thrust_N = (42.5 - 8.945) / 0.7389;
+  const MovementCommand cmd = attitude_command(sp, N1DriverOptions{});
+  n1::MovementControl mc;
+  mc.flag = cmd.flag;
+  mc.x = cmd.x;
+  mc.y = cmd.y;
+  mc.z = cmd.z;
+  mc.yaw = cmd.yaw;
+  const n1::DataBuffer data = n1::encoded(mc);
+  const auto frame = n1::encode_frame(n1::FrameParams{0, false, 0x42}, data.bytes());
+  ASSERT_TRUE(frame.ok()) << frame.message();
+  const std::vector<uint8_t> expected = {0xaa, 0x23, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x42, 0x00, 0x47, 0x1f,
+                                         0x01, 0x03, 0x2a, 0x00, 0x00, 0xa0, 0x40, 0x00, 0x00, 0x40, 0xc0, 0x00,
+                                         0x00, 0x2a, 0x42, 0x00, 0x00, 0x20, 0x41, 0x1b, 0x7f, 0x76, 0x00};
+  EXPECT_EQ(*frame, expected);
 }
 
 TEST(Setpoint, ThrustMapOfTheFlownVehicle) {
