@@ -40,7 +40,9 @@ struct McapWriterOptions {
   // ... or when its uncompressed records reach this size.
   uint64_t chunk_size_bytes = 1u << 20;
   Compression compression = Compression::kZstd;
-  int zstd_level = 3;  // 1 (fastest) .. 19
+  // 1 (fastest) .. 19. Level 1 is the default: on 200-byte telemetry it compressed as well as level
+  // 3 (ratio 2.76 vs 2.74) at 1.7x the speed (mcap_benchmark).
+  int zstd_level = 1;
   bool fsync_on_chunk_close = false;
   // Checks of the ROS 2 profile (schema encoding ros2msg/ros2idl, message encoding cdr, channel
   // metadata offered_qos_profiles) when the profile is "ros2".
