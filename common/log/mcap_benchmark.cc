@@ -55,7 +55,7 @@ void write_messages(McapWriter& w, uint16_t ch, int64_t n, int64_t& t) {
   }
 }
 
-// Arg 0: compression (0 none, else zstd level).
+// Arg 0: compression (0 none, else zstd level). Arg 1: fsync at each chunk close (0/1).
 void BM_Write200B(benchmark::State& state) {
   const auto path = bench_path("write");
   McapWriterOptions options;
@@ -64,6 +64,7 @@ void BM_Write200B(benchmark::State& state) {
   } else {
     options.zstd_level = static_cast<int>(state.range(0));
   }
+  options.fsync_on_chunk_close = state.range(1) != 0;
   McapWriter w;
   w.open(path, "ros2", "kestrel-bench", options);
   const uint16_t s =
@@ -82,10 +83,11 @@ void BM_Write200B(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 BENCHMARK(BM_Write200B)
-    ->Arg(0)
-    ->Arg(1)
-    ->Arg(3)
-    ->ArgName("zstd_level")
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({3, 0})
+    ->Args({1, 1})
+    ->ArgNames({"zstd_level", "fsync"})
     ->Unit(benchmark::kMillisecond);
 
 // A prepared file of 200k messages, read by the validating streaming reader or the indexed reader.
