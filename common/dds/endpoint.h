@@ -19,9 +19,10 @@ enum class EndpointKind : std::uint8_t { kWriter, kReader };
 class Endpoint {
  public:
   // Creates the topic `topic_name` (a full DDS name, e.g. from topic_name()) of the given type and
-  // a writer or reader with `profile`'s QoS. Throws Error / std::invalid_argument with the topic name.
-  Endpoint(const Participant& participant, std::string topic_name, const dds_topic_descriptor_t* descriptor,
-           msgs::QosProfile profile, EndpointKind kind);
+  // a writer or reader with `profile`'s QoS. Throws Error / std::invalid_argument with the topic
+  // name.
+  Endpoint(const Participant& participant, std::string topic_name,
+           const dds_topic_descriptor_t* descriptor, msgs::QosProfile profile, EndpointKind kind);
   ~Endpoint();
   Endpoint(const Endpoint&) = delete;
   Endpoint& operator=(const Endpoint&) = delete;

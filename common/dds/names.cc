@@ -26,26 +26,32 @@ std::string show_char(char c) {
 }
 
 // Validates a name of one or more tokens; `what` names the thing for messages.
-std::optional<std::string> name_error(std::string_view name, std::string_view what, bool allow_slash) {
+std::optional<std::string> name_error(std::string_view name, std::string_view what,
+                                      bool allow_slash) {
   const std::string quoted = std::string(what) + " '" + std::string(name) + "'";
   if (name.empty()) return std::string(what) + " is empty";
-  if (name.front() == '/') return quoted + " must not start with '/' (give it relative to the vehicle namespace)";
+  if (name.front() == '/')
+    return quoted + " must not start with '/' (give it relative to the vehicle namespace)";
   if (name.back() == '/') return quoted + " must not end with '/'";
   bool token_start = true;
   for (std::size_t i = 0; i < name.size(); ++i) {
     const char c = name[i];
     const std::string at = " at position " + std::to_string(i);
     if (c == '/') {
-      if (!allow_slash) return quoted + ": " + show_char(c) + at + " is not allowed in a single name token";
+      if (!allow_slash)
+        return quoted + ": " + show_char(c) + at + " is not allowed in a single name token";
       if (token_start) return quoted + ": repeated '/'" + at;
       token_start = true;
       continue;
     }
     if (!is_name_char(c)) {
-      return quoted + ": character " + show_char(c) + at + " is not allowed (ROS 2 names use A-Z a-z 0-9 _ and /)";
+      return quoted + ": character " + show_char(c) + at +
+             " is not allowed (ROS 2 names use A-Z a-z 0-9 _ and /)";
     }
-    if (token_start && is_digit(c)) return quoted + ": a name token must not start with a digit" + at;
-    if (c == '_' && i > 0 && name[i - 1] == '_') return quoted + ": repeated '_'" + at + " is not allowed";
+    if (token_start && is_digit(c))
+      return quoted + ": a name token must not start with a digit" + at;
+    if (c == '_' && i > 0 && name[i - 1] == '_')
+      return quoted + ": repeated '_'" + at + " is not allowed";
     token_start = false;
   }
   return std::nullopt;
@@ -72,17 +78,19 @@ std::string topic_name(std::string_view vehicle, std::string_view suffix) {
   out.append(suffix);
   if (out.size() > kMaxTopicNameLength) {
     throw std::invalid_argument("topic name '" + out + "' is " + std::to_string(out.size()) +
-                                " characters long, more than the " + std::to_string(kMaxTopicNameLength) +
-                                " allowed");
+                                " characters long, more than the " +
+                                std::to_string(kMaxTopicNameLength) + " allowed");
   }
   return out;
 }
 
 std::optional<ParsedTopic> parse_topic_name(std::string_view dds_topic) {
-  if (dds_topic.substr(0, msgs::kRosTopicPrefix.size()) != msgs::kRosTopicPrefix) return std::nullopt;
+  if (dds_topic.substr(0, msgs::kRosTopicPrefix.size()) != msgs::kRosTopicPrefix)
+    return std::nullopt;
   const std::string_view rest = dds_topic.substr(msgs::kRosTopicPrefix.size());
   const std::size_t slash = rest.find('/');
-  if (slash == std::string_view::npos || slash == 0 || slash + 1 >= rest.size()) return std::nullopt;
+  if (slash == std::string_view::npos || slash == 0 || slash + 1 >= rest.size())
+    return std::nullopt;
   ParsedTopic out{std::string(rest.substr(0, slash)), std::string(rest.substr(slash + 1))};
   if (vehicle_name_error(out.vehicle) || topic_suffix_error(out.suffix)) return std::nullopt;
   return out;

@@ -31,9 +31,10 @@ std::uint32_t domain_id_from_environment() {
   errno = 0;
   char* end = nullptr;
   const long parsed = std::strtol(value, &end, 10);
-  if (errno != 0 || end == value || *end != '\0' || parsed < 0 || parsed > static_cast<long>(kMaxRosDomainId)) {
-    throw std::invalid_argument(std::string("ROS_DOMAIN_ID='") + value + "' is not an integer in 0.." +
-                                std::to_string(kMaxRosDomainId));
+  if (errno != 0 || end == value || *end != '\0' || parsed < 0 ||
+      parsed > static_cast<long>(kMaxRosDomainId)) {
+    throw std::invalid_argument(std::string("ROS_DOMAIN_ID='") + value +
+                                "' is not an integer in 0.." + std::to_string(kMaxRosDomainId));
   }
   return static_cast<std::uint32_t>(parsed);
 }
@@ -59,8 +60,10 @@ std::string ensure_default_config() {
   if (path.empty()) {
     static bool warned = false;
     if (!warned) {
-      std::fprintf(stderr, "kestrel: warning: %s not found (beside the program or in the source tree) and "
-                           "CYCLONEDDS_URI is unset: using Cyclone DDS defaults (all interfaces)\n", kConfigFile);
+      std::fprintf(stderr,
+                   "kestrel: warning: %s not found (beside the program or in the source tree) and "
+                   "CYCLONEDDS_URI is unset: using Cyclone DDS defaults (all interfaces)\n",
+                   kConfigFile);
       warned = true;
     }
     return {};

@@ -4,10 +4,11 @@
 
 namespace kestrel::dds {
 namespace {
-constexpr std::int32_t kDefaultDepth = 10;     // ROS default profile
-constexpr std::int32_t kSensorDataDepth = 5;   // ROS sensor data profile
+constexpr std::int32_t kDefaultDepth = 10;    // ROS default profile
+constexpr std::int32_t kSensorDataDepth = 5;  // ROS sensor data profile
 constexpr std::int32_t kLatchedDepth = 1;
-constexpr dds_duration_t kMaxBlocking = DDS_MSECS(100);  // reliable write blocking bound (Cyclone default)
+constexpr dds_duration_t kMaxBlocking =
+    DDS_MSECS(100);  // reliable write blocking bound (Cyclone default)
 }  // namespace
 
 Qos::Qos() : qos_(dds_create_qos()) {}
@@ -52,9 +53,12 @@ Qos make_qos(msgs::QosProfile profile) {
 
 const char* to_string(msgs::QosProfile profile) {
   switch (profile) {
-    case msgs::QosProfile::kDefault: return "default (reliable, keep last 10, volatile)";
-    case msgs::QosProfile::kSensorData: return "sensor data (best effort, keep last 5, volatile)";
-    case msgs::QosProfile::kLatched: return "latched (reliable, keep last 1, transient local)";
+    case msgs::QosProfile::kDefault:
+      return "default (reliable, keep last 10, volatile)";
+    case msgs::QosProfile::kSensorData:
+      return "sensor data (best effort, keep last 5, volatile)";
+    case msgs::QosProfile::kLatched:
+      return "latched (reliable, keep last 1, transient local)";
   }
   return "unknown";
 }

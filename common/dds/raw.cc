@@ -13,10 +13,10 @@
 namespace kestrel::dds {
 namespace {
 
-constexpr std::size_t kHeaderSize = 4;          // encapsulation id (2, big-endian) + options (2)
-constexpr std::uint8_t kCdrBe = 0x00;           // encapsulation id 0x0000: CDR (XCDR1) big-endian
-constexpr std::uint8_t kCdrLe = 0x01;           // encapsulation id 0x0001: CDR (XCDR1) little-endian
-constexpr std::uint32_t kXcdr1 = 1;             // Cyclone's CDR_ENC_VERSION_1
+constexpr std::size_t kHeaderSize = 4;  // encapsulation id (2, big-endian) + options (2)
+constexpr std::uint8_t kCdrBe = 0x00;   // encapsulation id 0x0000: CDR (XCDR1) big-endian
+constexpr std::uint8_t kCdrLe = 0x01;   // encapsulation id 0x0001: CDR (XCDR1) little-endian
+constexpr std::uint32_t kXcdr1 = 1;     // Cyclone's CDR_ENC_VERSION_1
 constexpr std::uint32_t kInitialStreamSize = 128;
 
 std::optional<SerializedSample> take_one(const Endpoint& endpoint) {
@@ -43,8 +43,8 @@ std::optional<SerializedSample> take_one(const Endpoint& endpoint) {
 
 }  // namespace
 
-RawReader::RawReader(const Participant& participant, std::string topic_name, const dds_topic_descriptor_t* descriptor,
-                     msgs::QosProfile profile)
+RawReader::RawReader(const Participant& participant, std::string topic_name,
+                     const dds_topic_descriptor_t* descriptor, msgs::QosProfile profile)
     : endpoint_(participant, std::move(topic_name), descriptor, profile, EndpointKind::kReader) {}
 
 std::optional<SerializedSample> RawReader::take() { return take_one(endpoint_); }
@@ -56,7 +56,8 @@ std::optional<SerializedSample> RawReader::take(std::int64_t timeout_ns) {
 }
 
 std::vector<std::uint8_t> serialize(const void* sample, const dds_topic_descriptor_t* descriptor) {
-  if (sample == nullptr || descriptor == nullptr) throw std::invalid_argument("serialize: null sample or descriptor");
+  if (sample == nullptr || descriptor == nullptr)
+    throw std::invalid_argument("serialize: null sample or descriptor");
   dds_ostreamLE_t os;
   dds_ostreamLE_init(&os, kInitialStreamSize, kXcdr1);
   dds_stream_writeLE(&os, static_cast<const char*>(sample), descriptor->m_ops);
@@ -70,9 +71,11 @@ std::vector<std::uint8_t> serialize(const void* sample, const dds_topic_descript
   return out;
 }
 
-void deserialize(std::span<const std::uint8_t> cdr, void* sample, const dds_topic_descriptor_t* descriptor) {
+void deserialize(std::span<const std::uint8_t> cdr, void* sample,
+                 const dds_topic_descriptor_t* descriptor) {
   const std::string type = descriptor != nullptr ? descriptor->m_typename : "?";
-  if (sample == nullptr || descriptor == nullptr) throw std::invalid_argument("deserialize: null sample or descriptor");
+  if (sample == nullptr || descriptor == nullptr)
+    throw std::invalid_argument("deserialize: null sample or descriptor");
   if (cdr.size() < kHeaderSize) {
     throw std::invalid_argument("deserialize " + type + ": " + std::to_string(cdr.size()) +
                                 " bytes, shorter than the 4-byte encapsulation header");
@@ -87,8 +90,8 @@ void deserialize(std::span<const std::uint8_t> cdr, void* sample, const dds_topi
   const bool host_little = std::endian::native == std::endian::little;
   std::vector<char> body(cdr.begin() + kHeaderSize, cdr.end());
   std::uint32_t offset = 0;
-  if (dds_stream_normalize_data(body.data(), &offset, static_cast<std::uint32_t>(body.size()), little != host_little,
-                                kXcdr1, descriptor->m_ops) == nullptr) {
+  if (dds_stream_normalize_data(body.data(), &offset, static_cast<std::uint32_t>(body.size()),
+                                little != host_little, kXcdr1, descriptor->m_ops) == nullptr) {
     throw std::invalid_argument("deserialize " + type + ": the " + std::to_string(body.size()) +
                                 "-byte body is not a valid sample of this type");
   }

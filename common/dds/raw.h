@@ -18,15 +18,16 @@
 namespace kestrel::dds {
 
 struct SerializedSample {
-  std::vector<std::uint8_t> cdr;        // encapsulation header + body
-  std::int64_t source_time_ns = 0;      // writer's source timestamp
+  std::vector<std::uint8_t> cdr;          // encapsulation header + body
+  std::int64_t source_time_ns = 0;        // writer's source timestamp
   dds_instance_handle_t publication = 0;  // which writer
 };
 
 // A reader of one topic that hands out serialized samples (dds_takecdr), for any generated type.
 class RawReader {
  public:
-  RawReader(const Participant& participant, std::string topic_name, const dds_topic_descriptor_t* descriptor,
+  RawReader(const Participant& participant, std::string topic_name,
+            const dds_topic_descriptor_t* descriptor,
             msgs::QosProfile profile = msgs::QosProfile::kDefault);
 
   // The next valid sample's bytes without waiting (nullopt if none); with a timeout (ns, negative:
@@ -57,7 +58,8 @@ std::vector<std::uint8_t> serialize(const T& sample) {
 // Deserializes bytes of serialize()/RawReader into `sample` (zeroed or owned by Cyclone's
 // allocator, e.g. a Sample<T>). Checks the header and validates the body against the type first:
 // throws std::invalid_argument saying what is wrong (short buffer, unknown encoding, bad body).
-void deserialize(std::span<const std::uint8_t> cdr, void* sample, const dds_topic_descriptor_t* descriptor);
+void deserialize(std::span<const std::uint8_t> cdr, void* sample,
+                 const dds_topic_descriptor_t* descriptor);
 template <msgs::GeneratedType T>
 Sample<T> deserialize(std::span<const std::uint8_t> cdr) {
   Sample<T> sample;

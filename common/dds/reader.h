@@ -1,7 +1,7 @@
 // Reader<T>: takes samples of a generated type from one topic.
 //
-//   kestrel::dds::Reader<kestrel::msgs::CommandAck> acks(participant, topic_name("m100", topics::kCommandAck));
-//   if (auto ack = acks.take(500'000'000)) {   // wait up to 0.5 s
+//   kestrel::dds::Reader<kestrel::msgs::CommandAck> acks(participant, topic_name("m100",
+//   topics::kCommandAck)); if (auto ack = acks.take(500'000'000)) {   // wait up to 0.5 s
 //     std::printf("%llu %u\n", (unsigned long long)(*ack)->request_id, (*ack)->state);
 //   }
 //
@@ -24,7 +24,8 @@ namespace kestrel::dds {
 template <msgs::GeneratedType T>
 class Reader {
  public:
-  Reader(const Participant& participant, std::string topic_name, msgs::QosProfile profile = msgs::QosProfile::kDefault,
+  Reader(const Participant& participant, std::string topic_name,
+         msgs::QosProfile profile = msgs::QosProfile::kDefault,
          const dds_topic_descriptor_t* descriptor = msgs::descriptor<T>())
       : endpoint_(participant, std::move(topic_name), descriptor, profile, EndpointKind::kReader) {}
 
@@ -77,8 +78,8 @@ class Reader {
       Sample<T> sample(endpoint_.descriptor());
       void* buffers[1] = {sample.get()};
       dds_sample_info_t info;
-      const dds_return_t n =
-          check(dds_take(endpoint_.handle(), buffers, &info, 1, 1), "dds_take on " + endpoint_.topic_name());
+      const dds_return_t n = check(dds_take(endpoint_.handle(), buffers, &info, 1, 1),
+                                   "dds_take on " + endpoint_.topic_name());
       if (n == 0) return std::nullopt;
       if (!info.valid_data) continue;
       if (info_out != nullptr) *info_out = info;

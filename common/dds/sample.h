@@ -24,7 +24,8 @@ namespace kestrel::dds {
 template <msgs::GeneratedType T>
 class Sample {
  public:
-  explicit Sample(const dds_topic_descriptor_t* descriptor = msgs::descriptor<T>()) : desc_(descriptor) {
+  explicit Sample(const dds_topic_descriptor_t* descriptor = msgs::descriptor<T>())
+      : desc_(descriptor) {
     std::memset(static_cast<void*>(&value_), 0, sizeof(T));
   }
   ~Sample() { release(); }
@@ -63,7 +64,9 @@ class Sample {
 };
 
 // A string field as a view ("" for null).
-inline std::string_view str(const char* s) { return s == nullptr ? std::string_view{} : std::string_view{s}; }
+inline std::string_view str(const char* s) {
+  return s == nullptr ? std::string_view{} : std::string_view{s};
+}
 
 // Replaces a string field of a Cyclone-owned sample (the old string is freed with dds_free).
 inline void set_string(char*& field, std::string_view value) {
@@ -86,7 +89,8 @@ std::span<SequenceElement<Seq>> alloc_sequence(Seq& seq, std::uint32_t n) {
   using E = SequenceElement<Seq>;
   if constexpr (!std::is_arithmetic_v<E>) {
     if (seq._buffer != nullptr) {
-      throw std::logic_error("alloc_sequence: sequence of structs is not empty (would leak its contents)");
+      throw std::logic_error(
+          "alloc_sequence: sequence of structs is not empty (would leak its contents)");
     }
   }
   if (seq._buffer != nullptr && seq._release) dds_free(seq._buffer);

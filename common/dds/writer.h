@@ -23,15 +23,19 @@ template <msgs::GeneratedType T>
 class Writer {
  public:
   // `descriptor` is the generated T's descriptor (pkg_msg_dds__Name__desc); the default is it.
-  Writer(const Participant& participant, std::string topic_name, msgs::QosProfile profile = msgs::QosProfile::kDefault,
+  Writer(const Participant& participant, std::string topic_name,
+         msgs::QosProfile profile = msgs::QosProfile::kDefault,
          const dds_topic_descriptor_t* descriptor = msgs::descriptor<T>())
       : endpoint_(participant, std::move(topic_name), descriptor, profile, EndpointKind::kWriter) {}
 
   // Publishes (source timestamp: now). Throws Error naming the topic.
-  void write(const T& sample) { check(dds_write(endpoint_.handle(), &sample), "dds_write on " + endpoint_.topic_name()); }
+  void write(const T& sample) {
+    check(dds_write(endpoint_.handle(), &sample), "dds_write on " + endpoint_.topic_name());
+  }
   // Publishes with the given source timestamp, ns since the Unix epoch (or the simulator's clock).
   void write(const T& sample, std::int64_t source_time_ns) {
-    check(dds_write_ts(endpoint_.handle(), &sample, source_time_ns), "dds_write_ts on " + endpoint_.topic_name());
+    check(dds_write_ts(endpoint_.handle(), &sample, source_time_ns),
+          "dds_write_ts on " + endpoint_.topic_name());
   }
 
   std::uint32_t matched_readers() const { return endpoint_.matched(); }

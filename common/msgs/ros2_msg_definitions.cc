@@ -11,7 +11,8 @@ struct Definition {
   std::string_view text;  // own .msg text, fields and constants
 };
 
-// Kept in the field order of common/msgs/idl/*.idl (tests/dds checks the two agree on the CDR bytes).
+// Kept in the field order of common/msgs/idl/*.idl (tests/dds checks the two agree on the CDR
+// bytes).
 constexpr std::array kDefinitions = {
     Definition{"builtin_interfaces/Time", "int32 sec\nuint32 nanosec\n"},
     Definition{"builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n"},
@@ -20,104 +21,142 @@ constexpr std::array kDefinitions = {
     Definition{"geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n"},
     Definition{"geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"},
     Definition{"geometry_msgs/Quaternion", "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"},
-    Definition{"geometry_msgs/Pose", "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"},
+    Definition{"geometry_msgs/Pose",
+               "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"},
     Definition{"geometry_msgs/PoseStamped", "std_msgs/Header header\ngeometry_msgs/Pose pose\n"},
     Definition{"geometry_msgs/PointStamped", "std_msgs/Header header\ngeometry_msgs/Point point\n"},
-    Definition{"geometry_msgs/Vector3Stamped", "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n"},
-    Definition{"geometry_msgs/Twist", "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"},
+    Definition{"geometry_msgs/Vector3Stamped",
+               "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n"},
+    Definition{"geometry_msgs/Twist",
+               "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"},
     Definition{"geometry_msgs/TwistStamped", "std_msgs/Header header\ngeometry_msgs/Twist twist\n"},
-    Definition{"geometry_msgs/Accel", "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"},
-    Definition{"geometry_msgs/PoseWithCovariance", "geometry_msgs/Pose pose\nfloat64[36] covariance\n"},
+    Definition{"geometry_msgs/Accel",
+               "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"},
+    Definition{"geometry_msgs/PoseWithCovariance",
+               "geometry_msgs/Pose pose\nfloat64[36] covariance\n"},
     Definition{"geometry_msgs/PoseWithCovarianceStamped",
                "std_msgs/Header header\ngeometry_msgs/PoseWithCovariance pose\n"},
-    Definition{"geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist twist\nfloat64[36] covariance\n"},
-    Definition{"geometry_msgs/Wrench", "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n"},
-    Definition{"geometry_msgs/WrenchStamped", "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n"},
-    Definition{"geometry_msgs/Transform", "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"},
-    Definition{"geometry_msgs/TransformStamped",
-               "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n"},
-    Definition{"nav_msgs/Odometry",
-               "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
-               "geometry_msgs/TwistWithCovariance twist\n"},
+    Definition{"geometry_msgs/TwistWithCovariance",
+               "geometry_msgs/Twist twist\nfloat64[36] covariance\n"},
+    Definition{"geometry_msgs/Wrench",
+               "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n"},
+    Definition{"geometry_msgs/WrenchStamped",
+               "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n"},
+    Definition{"geometry_msgs/Transform",
+               "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"},
+    Definition{
+        "geometry_msgs/TransformStamped",
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n"},
+    Definition{
+        "nav_msgs/Odometry",
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
+        "geometry_msgs/TwistWithCovariance twist\n"},
     Definition{"nav_msgs/Path", "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n"},
-    Definition{"sensor_msgs/Imu",
-               "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n"
-               "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
-               "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n"},
-    Definition{"sensor_msgs/BatteryState",
-               "uint8 POWER_SUPPLY_STATUS_UNKNOWN=0\nuint8 POWER_SUPPLY_STATUS_CHARGING=1\n"
-               "uint8 POWER_SUPPLY_STATUS_DISCHARGING=2\nuint8 POWER_SUPPLY_STATUS_NOT_CHARGING=3\n"
-               "uint8 POWER_SUPPLY_STATUS_FULL=4\nuint8 POWER_SUPPLY_HEALTH_UNKNOWN=0\n"
-               "uint8 POWER_SUPPLY_HEALTH_GOOD=1\nuint8 POWER_SUPPLY_HEALTH_OVERHEAT=2\n"
-               "uint8 POWER_SUPPLY_HEALTH_DEAD=3\nuint8 POWER_SUPPLY_HEALTH_OVERVOLTAGE=4\n"
-               "uint8 POWER_SUPPLY_HEALTH_UNSPEC_FAILURE=5\nuint8 POWER_SUPPLY_HEALTH_COLD=6\n"
-               "uint8 POWER_SUPPLY_HEALTH_WATCHDOG_TIMER_EXPIRE=7\nuint8 POWER_SUPPLY_HEALTH_SAFETY_TIMER_EXPIRE=8\n"
-               "uint8 POWER_SUPPLY_TECHNOLOGY_UNKNOWN=0\nuint8 POWER_SUPPLY_TECHNOLOGY_NIMH=1\n"
-               "uint8 POWER_SUPPLY_TECHNOLOGY_LION=2\nuint8 POWER_SUPPLY_TECHNOLOGY_LIPO=3\n"
-               "uint8 POWER_SUPPLY_TECHNOLOGY_LIFE=4\nuint8 POWER_SUPPLY_TECHNOLOGY_NICD=5\n"
-               "uint8 POWER_SUPPLY_TECHNOLOGY_LIMN=6\n"
-               "std_msgs/Header header\nfloat32 voltage\nfloat32 temperature\nfloat32 current\nfloat32 charge\n"
-               "float32 capacity\nfloat32 design_capacity\nfloat32 percentage\nuint8 power_supply_status\n"
-               "uint8 power_supply_health\nuint8 power_supply_technology\nbool present\nfloat32[] cell_voltage\n"
-               "float32[] cell_temperature\nstring location\nstring serial_number\n"},
-    Definition{"sensor_msgs/Image",
-               "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
-               "uint32 step\nuint8[] data\n"},
-    Definition{"sensor_msgs/CompressedImage", "std_msgs/Header header\nstring format\nuint8[] data\n"},
+    Definition{
+        "sensor_msgs/Imu",
+        "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] "
+        "orientation_covariance\n"
+        "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+        "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n"},
+    Definition{
+        "sensor_msgs/BatteryState",
+        "uint8 POWER_SUPPLY_STATUS_UNKNOWN=0\nuint8 POWER_SUPPLY_STATUS_CHARGING=1\n"
+        "uint8 POWER_SUPPLY_STATUS_DISCHARGING=2\nuint8 POWER_SUPPLY_STATUS_NOT_CHARGING=3\n"
+        "uint8 POWER_SUPPLY_STATUS_FULL=4\nuint8 POWER_SUPPLY_HEALTH_UNKNOWN=0\n"
+        "uint8 POWER_SUPPLY_HEALTH_GOOD=1\nuint8 POWER_SUPPLY_HEALTH_OVERHEAT=2\n"
+        "uint8 POWER_SUPPLY_HEALTH_DEAD=3\nuint8 POWER_SUPPLY_HEALTH_OVERVOLTAGE=4\n"
+        "uint8 POWER_SUPPLY_HEALTH_UNSPEC_FAILURE=5\nuint8 POWER_SUPPLY_HEALTH_COLD=6\n"
+        "uint8 POWER_SUPPLY_HEALTH_WATCHDOG_TIMER_EXPIRE=7\nuint8 "
+        "POWER_SUPPLY_HEALTH_SAFETY_TIMER_EXPIRE=8\n"
+        "uint8 POWER_SUPPLY_TECHNOLOGY_UNKNOWN=0\nuint8 POWER_SUPPLY_TECHNOLOGY_NIMH=1\n"
+        "uint8 POWER_SUPPLY_TECHNOLOGY_LION=2\nuint8 POWER_SUPPLY_TECHNOLOGY_LIPO=3\n"
+        "uint8 POWER_SUPPLY_TECHNOLOGY_LIFE=4\nuint8 POWER_SUPPLY_TECHNOLOGY_NICD=5\n"
+        "uint8 POWER_SUPPLY_TECHNOLOGY_LIMN=6\n"
+        "std_msgs/Header header\nfloat32 voltage\nfloat32 temperature\nfloat32 current\nfloat32 "
+        "charge\n"
+        "float32 capacity\nfloat32 design_capacity\nfloat32 percentage\nuint8 power_supply_status\n"
+        "uint8 power_supply_health\nuint8 power_supply_technology\nbool present\nfloat32[] "
+        "cell_voltage\n"
+        "float32[] cell_temperature\nstring location\nstring serial_number\n"},
+    Definition{
+        "sensor_msgs/Image",
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
+        "uint32 step\nuint8[] data\n"},
+    Definition{"sensor_msgs/CompressedImage",
+               "std_msgs/Header header\nstring format\nuint8[] data\n"},
     Definition{"sensor_msgs/RegionOfInterest",
                "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n"},
     Definition{"sensor_msgs/CameraInfo",
-               "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\n"
+               "std_msgs/Header header\nuint32 height\nuint32 width\nstring "
+               "distortion_model\nfloat64[] d\n"
                "float64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\n"
                "sensor_msgs/RegionOfInterest roi\n"},
     Definition{"diagnostic_msgs/KeyValue", "string key\nstring value\n"},
     Definition{"diagnostic_msgs/DiagnosticStatus",
-               "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring name\nstring message\n"
+               "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring "
+               "name\nstring message\n"
                "string hardware_id\ndiagnostic_msgs/KeyValue[] values\n"},
     Definition{"diagnostic_msgs/DiagnosticArray",
                "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status\n"},
-    Definition{"kestrel_msgs/VehicleStatus",
-               "uint8 LINK_DOWN=0\nuint8 LINK_CONNECTING=1\nuint8 LINK_UP=2\nuint8 LINK_LOST=3\n"
-               "uint8 AUTHORITY_UNKNOWN=0\nuint8 AUTHORITY_RELEASED=1\nuint8 AUTHORITY_REQUESTING=2\n"
-               "uint8 AUTHORITY_OBTAINED=3\nuint8 AUTHORITY_REFUSED=4\nuint8 AUTHORITY_LOST=5\n"
-               "uint8 FLIGHT_STATUS_UNKNOWN=0\nuint8 FLIGHT_STATUS_STANDBY=1\nuint8 FLIGHT_STATUS_TAKING_OFF=2\n"
-               "uint8 FLIGHT_STATUS_IN_AIR=3\nuint8 FLIGHT_STATUS_LANDING=4\nuint8 FLIGHT_STATUS_FINISHED_LANDING=5\n"
-               "uint8 CONTROL_DEVICE_REMOTE=0\nuint8 CONTROL_DEVICE_MOBILE=1\nuint8 CONTROL_DEVICE_ONBOARD=2\n"
-               "uint8 CONTROL_DEVICE_UNKNOWN=255\n"
-               "uint8 MODE_SWITCH_UNKNOWN=0\nuint8 MODE_SWITCH_F=1\nuint8 MODE_SWITCH_A=2\nuint8 MODE_SWITCH_P=3\n"
-               "std_msgs/Header header\nstring vehicle\nuint8 link_state\nuint8 authority_state\n"
-               "string driver_state\nuint8 flight_status\nfloat32 battery_pct\nuint8 control_device\n"
-               "uint8 control_mode\nuint8 mode_switch\nfloat32 broadcast_rate_hz\nfloat32 setpoint_rate_hz\n"
-               "string estimator_state\nstring controller_state\nstring firmware_version\nstring last_error\n"
-               "int64 uptime_ns\n"},
-    Definition{"kestrel_msgs/LinkHealth",
-               "std_msgs/Header header\nstring vehicle\nstring port\nfloat32 broadcast_rate_hz\n"
-               "float32 setpoint_rate_hz\nuint64 frames_ok\nuint64 frames_sent\nuint64 crc16_errors\n"
-               "uint64 crc32_errors\nuint64 bytes_discarded\nuint64 sequence_gaps\nuint64 retransmissions\n"
-               "uint64 ack_timeouts\nint64 last_frame_age_ns\n"},
-    Definition{"kestrel_msgs/AutopilotState",
-               "uint32 HAS_TIME=1\nuint32 HAS_ATTITUDE=2\nuint32 HAS_ACCELERATION=4\nuint32 HAS_VELOCITY=8\n"
-               "uint32 HAS_ANGULAR_RATE=16\nuint32 HAS_POSITION=32\nuint32 HAS_MAGNETOMETER=64\n"
-               "uint32 HAS_RC=128\nuint32 HAS_GIMBAL=256\nuint32 HAS_FLIGHT_STATUS=512\n"
-               "uint32 HAS_BATTERY=1024\nuint32 HAS_CONTROL_INFO=2048\n"
-               "std_msgs/Header header\nuint32 presence\nuint16 broadcast_seq\nuint32 time_ticks\n"
-               "uint32 time_ns\nuint8 time_sync_flag\ngeometry_msgs/Quaternion q_ned_frd\n"
-               "geometry_msgs/Vector3 acceleration\ngeometry_msgs/Vector3 v_ned_mps\nuint8 velocity_health\n"
-               "geometry_msgs/Vector3 w_frd_radps\nfloat64 latitude_rad\nfloat64 longitude_rad\n"
-               "float32 altitude_m\nfloat32 height_m\nuint8 position_health\nint16[3] magnetometer\n"
-               "int16 rc_roll\nint16 rc_pitch\nint16 rc_yaw\nint16 rc_throttle\nint16 rc_mode\nint16 rc_gear\n"
-               "geometry_msgs/Vector3 gimbal_rpy_deg\nuint8 gimbal_flags\nuint8 flight_status\n"
-               "uint8 battery_pct\nuint8 control_mode\nuint8 control_device\n"},
-    Definition{"kestrel_msgs/Command",
-               "uint8 KIND_NONE=0\nuint8 KIND_TAKEOFF=1\nuint8 KIND_LAND=2\nuint8 KIND_HOLD=3\nuint8 KIND_GOTO=4\n"
-               "uint8 KIND_RELEASE=5\nuint8 KIND_OBTAIN=6\nuint8 KIND_GO_HOME=7\nuint8 KIND_ABORT=8\n"
-               "std_msgs/Header header\nuint64 request_id\nstring source\nstring vehicle\nuint8 kind\n"
-               "string kind_name\nfloat64 target_height_m\ngeometry_msgs/Point position_w_m\n"
-               "float64 yaw_w_rad\nfloat64[] params\n"},
-    Definition{"kestrel_msgs/CommandAck",
-               "uint8 STATE_NONE=0\nuint8 STATE_ACCEPTED=1\nuint8 STATE_REJECTED=2\nuint8 STATE_DONE=3\n"
-               "uint8 STATE_FAILED=4\n"
-               "std_msgs/Header header\nuint64 request_id\nstring source\nuint8 kind\nuint8 state\nstring reason\n"},
+    Definition{
+        "kestrel_msgs/VehicleStatus",
+        "uint8 LINK_DOWN=0\nuint8 LINK_CONNECTING=1\nuint8 LINK_UP=2\nuint8 LINK_LOST=3\n"
+        "uint8 AUTHORITY_UNKNOWN=0\nuint8 AUTHORITY_RELEASED=1\nuint8 AUTHORITY_REQUESTING=2\n"
+        "uint8 AUTHORITY_OBTAINED=3\nuint8 AUTHORITY_REFUSED=4\nuint8 AUTHORITY_LOST=5\n"
+        "uint8 FLIGHT_STATUS_UNKNOWN=0\nuint8 FLIGHT_STATUS_STANDBY=1\nuint8 "
+        "FLIGHT_STATUS_TAKING_OFF=2\n"
+        "uint8 FLIGHT_STATUS_IN_AIR=3\nuint8 FLIGHT_STATUS_LANDING=4\nuint8 "
+        "FLIGHT_STATUS_FINISHED_LANDING=5\n"
+        "uint8 CONTROL_DEVICE_REMOTE=0\nuint8 CONTROL_DEVICE_MOBILE=1\nuint8 "
+        "CONTROL_DEVICE_ONBOARD=2\n"
+        "uint8 CONTROL_DEVICE_UNKNOWN=255\n"
+        "uint8 MODE_SWITCH_UNKNOWN=0\nuint8 MODE_SWITCH_F=1\nuint8 MODE_SWITCH_A=2\nuint8 "
+        "MODE_SWITCH_P=3\n"
+        "std_msgs/Header header\nstring vehicle\nuint8 link_state\nuint8 authority_state\n"
+        "string driver_state\nuint8 flight_status\nfloat32 battery_pct\nuint8 control_device\n"
+        "uint8 control_mode\nuint8 mode_switch\nfloat32 broadcast_rate_hz\nfloat32 "
+        "setpoint_rate_hz\n"
+        "string estimator_state\nstring controller_state\nstring firmware_version\nstring "
+        "last_error\n"
+        "int64 uptime_ns\n"},
+    Definition{
+        "kestrel_msgs/LinkHealth",
+        "std_msgs/Header header\nstring vehicle\nstring port\nfloat32 broadcast_rate_hz\n"
+        "float32 setpoint_rate_hz\nuint64 frames_ok\nuint64 frames_sent\nuint64 crc16_errors\n"
+        "uint64 crc32_errors\nuint64 bytes_discarded\nuint64 sequence_gaps\nuint64 "
+        "retransmissions\n"
+        "uint64 ack_timeouts\nint64 last_frame_age_ns\n"},
+    Definition{
+        "kestrel_msgs/AutopilotState",
+        "uint32 HAS_TIME=1\nuint32 HAS_ATTITUDE=2\nuint32 HAS_ACCELERATION=4\nuint32 "
+        "HAS_VELOCITY=8\n"
+        "uint32 HAS_ANGULAR_RATE=16\nuint32 HAS_POSITION=32\nuint32 HAS_MAGNETOMETER=64\n"
+        "uint32 HAS_RC=128\nuint32 HAS_GIMBAL=256\nuint32 HAS_FLIGHT_STATUS=512\n"
+        "uint32 HAS_BATTERY=1024\nuint32 HAS_CONTROL_INFO=2048\n"
+        "std_msgs/Header header\nuint32 presence\nuint16 broadcast_seq\nuint32 time_ticks\n"
+        "uint32 time_ns\nuint8 time_sync_flag\ngeometry_msgs/Quaternion q_ned_frd\n"
+        "geometry_msgs/Vector3 acceleration\ngeometry_msgs/Vector3 v_ned_mps\nuint8 "
+        "velocity_health\n"
+        "geometry_msgs/Vector3 w_frd_radps\nfloat64 latitude_rad\nfloat64 longitude_rad\n"
+        "float32 altitude_m\nfloat32 height_m\nuint8 position_health\nint16[3] magnetometer\n"
+        "int16 rc_roll\nint16 rc_pitch\nint16 rc_yaw\nint16 rc_throttle\nint16 rc_mode\nint16 "
+        "rc_gear\n"
+        "geometry_msgs/Vector3 gimbal_rpy_deg\nuint8 gimbal_flags\nuint8 flight_status\n"
+        "uint8 battery_pct\nuint8 control_mode\nuint8 control_device\n"},
+    Definition{
+        "kestrel_msgs/Command",
+        "uint8 KIND_NONE=0\nuint8 KIND_TAKEOFF=1\nuint8 KIND_LAND=2\nuint8 KIND_HOLD=3\nuint8 "
+        "KIND_GOTO=4\n"
+        "uint8 KIND_RELEASE=5\nuint8 KIND_OBTAIN=6\nuint8 KIND_GO_HOME=7\nuint8 KIND_ABORT=8\n"
+        "std_msgs/Header header\nuint64 request_id\nstring source\nstring vehicle\nuint8 kind\n"
+        "string kind_name\nfloat64 target_height_m\ngeometry_msgs/Point position_w_m\n"
+        "float64 yaw_w_rad\nfloat64[] params\n"},
+    Definition{
+        "kestrel_msgs/CommandAck",
+        "uint8 STATE_NONE=0\nuint8 STATE_ACCEPTED=1\nuint8 STATE_REJECTED=2\nuint8 STATE_DONE=3\n"
+        "uint8 STATE_FAILED=4\n"
+        "std_msgs/Header header\nuint64 request_id\nstring source\nuint8 kind\nuint8 state\nstring "
+        "reason\n"},
 };
 
 // "pkg/msg/Name" or "pkg/Name" -> "pkg/Name".
@@ -141,7 +180,8 @@ const Definition* find(std::string_view short_type) {
 const Definition& lookup(std::string_view ros_type) {
   const Definition* d = find(short_name(ros_type));
   if (d == nullptr) {
-    throw std::invalid_argument("ros2_msg_definition: unknown message type '" + std::string(ros_type) +
+    throw std::invalid_argument("ros2_msg_definition: unknown message type '" +
+                                std::string(ros_type) +
                                 "' (expected e.g. 'nav_msgs/msg/Odometry', one of common/msgs)");
   }
   return *d;
@@ -189,13 +229,16 @@ std::string ros2_msg_definition(std::string_view ros_type) {
   return out;
 }
 
-std::string_view ros2_msg_own_definition(std::string_view ros_type) { return lookup(ros_type).text; }
+std::string_view ros2_msg_own_definition(std::string_view ros_type) {
+  return lookup(ros_type).text;
+}
 
 std::vector<std::string> ros2_msg_types() {
   std::vector<std::string> out;
   for (const Definition& d : kDefinitions) {
     const std::size_t slash = d.name.find('/');
-    out.push_back(std::string(d.name.substr(0, slash)) + "/msg/" + std::string(d.name.substr(slash + 1)));
+    out.push_back(std::string(d.name.substr(0, slash)) + "/msg/" +
+                  std::string(d.name.substr(slash + 1)));
   }
   return out;
 }

@@ -8,21 +8,36 @@ namespace {
 using enum QosProfile;
 
 constexpr std::array kTopics = {
-    TopicInfo{topics::kStatus, "kestrel_msgs/msg/VehicleStatus", "kestrel_msgs::msg::dds_::VehicleStatus_", kLatched, "kestreld"},
-    TopicInfo{topics::kLink, "kestrel_msgs/msg/LinkHealth", "kestrel_msgs::msg::dds_::LinkHealth_", kLatched, "kestreld"},
-    TopicInfo{topics::kAutopilotState, "kestrel_msgs/msg/AutopilotState", "kestrel_msgs::msg::dds_::AutopilotState_", kSensorData, "kestreld"},
-    TopicInfo{topics::kCommand, "kestrel_msgs/msg/Command", "kestrel_msgs::msg::dds_::Command_", kDefault, "kestrel"},
-    TopicInfo{topics::kCommandAck, "kestrel_msgs/msg/CommandAck", "kestrel_msgs::msg::dds_::CommandAck_", kDefault, "kestreld"},
-    TopicInfo{topics::kAutopilotImu, "sensor_msgs/msg/Imu", "sensor_msgs::msg::dds_::Imu_", kSensorData, "kestreld"},
-    TopicInfo{topics::kBattery, "sensor_msgs/msg/BatteryState", "sensor_msgs::msg::dds_::BatteryState_", kDefault, "kestreld"},
-    TopicInfo{topics::kOdometry, "nav_msgs/msg/Odometry", "nav_msgs::msg::dds_::Odometry_", kSensorData, "kestreld"},
-    TopicInfo{topics::kPose, "geometry_msgs/msg/PoseStamped", "geometry_msgs::msg::dds_::PoseStamped_", kSensorData, "kestreld"},
-    TopicInfo{topics::kPath, "nav_msgs/msg/Path", "nav_msgs::msg::dds_::Path_", kDefault, "kestreld"},
-    TopicInfo{topics::kGoalPose, "geometry_msgs/msg/PoseStamped", "geometry_msgs::msg::dds_::PoseStamped_", kDefault, "kestrel / rviz2"},
-    TopicInfo{topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray", "diagnostic_msgs::msg::dds_::DiagnosticArray_", kDefault, "kestreld"},
-    TopicInfo{topics::kCameraImage, "sensor_msgs/msg/Image", "sensor_msgs::msg::dds_::Image_", kSensorData, "kestreld"},
-    TopicInfo{topics::kCameraImageCompressed, "sensor_msgs/msg/CompressedImage", "sensor_msgs::msg::dds_::CompressedImage_", kSensorData, "kestreld"},
-    TopicInfo{topics::kExternalWrench, "geometry_msgs/msg/WrenchStamped", "geometry_msgs::msg::dds_::WrenchStamped_", kDefault, "kestreld"},
+    TopicInfo{topics::kStatus, "kestrel_msgs/msg/VehicleStatus",
+              "kestrel_msgs::msg::dds_::VehicleStatus_", kLatched, "kestreld"},
+    TopicInfo{topics::kLink, "kestrel_msgs/msg/LinkHealth", "kestrel_msgs::msg::dds_::LinkHealth_",
+              kLatched, "kestreld"},
+    TopicInfo{topics::kAutopilotState, "kestrel_msgs/msg/AutopilotState",
+              "kestrel_msgs::msg::dds_::AutopilotState_", kSensorData, "kestreld"},
+    TopicInfo{topics::kCommand, "kestrel_msgs/msg/Command", "kestrel_msgs::msg::dds_::Command_",
+              kDefault, "kestrel"},
+    TopicInfo{topics::kCommandAck, "kestrel_msgs/msg/CommandAck",
+              "kestrel_msgs::msg::dds_::CommandAck_", kDefault, "kestreld"},
+    TopicInfo{topics::kAutopilotImu, "sensor_msgs/msg/Imu", "sensor_msgs::msg::dds_::Imu_",
+              kSensorData, "kestreld"},
+    TopicInfo{topics::kBattery, "sensor_msgs/msg/BatteryState",
+              "sensor_msgs::msg::dds_::BatteryState_", kDefault, "kestreld"},
+    TopicInfo{topics::kOdometry, "nav_msgs/msg/Odometry", "nav_msgs::msg::dds_::Odometry_",
+              kSensorData, "kestreld"},
+    TopicInfo{topics::kPose, "geometry_msgs/msg/PoseStamped",
+              "geometry_msgs::msg::dds_::PoseStamped_", kSensorData, "kestreld"},
+    TopicInfo{topics::kPath, "nav_msgs/msg/Path", "nav_msgs::msg::dds_::Path_", kDefault,
+              "kestreld"},
+    TopicInfo{topics::kGoalPose, "geometry_msgs/msg/PoseStamped",
+              "geometry_msgs::msg::dds_::PoseStamped_", kDefault, "kestrel / rviz2"},
+    TopicInfo{topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray",
+              "diagnostic_msgs::msg::dds_::DiagnosticArray_", kDefault, "kestreld"},
+    TopicInfo{topics::kCameraImage, "sensor_msgs/msg/Image", "sensor_msgs::msg::dds_::Image_",
+              kSensorData, "kestreld"},
+    TopicInfo{topics::kCameraImageCompressed, "sensor_msgs/msg/CompressedImage",
+              "sensor_msgs::msg::dds_::CompressedImage_", kSensorData, "kestreld"},
+    TopicInfo{topics::kExternalWrench, "geometry_msgs/msg/WrenchStamped",
+              "geometry_msgs::msg::dds_::WrenchStamped_", kDefault, "kestreld"},
 };
 
 }  // namespace
@@ -40,7 +55,8 @@ std::string ros_to_dds_type(std::string_view ros_type) {
   const std::size_t first = ros_type.find('/');
   if (first == std::string_view::npos || first == 0) return {};
   const std::size_t second = ros_type.find('/', first + 1);
-  if (second == std::string_view::npos || second == first + 1 || second + 1 >= ros_type.size()) return {};
+  if (second == std::string_view::npos || second == first + 1 || second + 1 >= ros_type.size())
+    return {};
   if (ros_type.find('/', second + 1) != std::string_view::npos) return {};
   std::string out;
   out.append(ros_type.substr(0, first));

@@ -1,8 +1,8 @@
-// The DDS topics of a Kestrel vehicle: one table shared by kestreld (publisher of telemetry, reader of
-// commands), kestrel (the ground station) and the loggers.
+// The DDS topics of a Kestrel vehicle: one table shared by kestreld (publisher of telemetry, reader
+// of commands), kestrel (the ground station) and the loggers.
 //
-// Naming follows rmw_cyclonedds, so ROS 2 tools see the topics: the ROS topic /<vehicle>/<suffix> is
-// the DDS topic "rt/<vehicle>/<suffix>". Compose and validate full names with
+// Naming follows rmw_cyclonedds, so ROS 2 tools see the topics: the ROS topic /<vehicle>/<suffix>
+// is the DDS topic "rt/<vehicle>/<suffix>". Compose and validate full names with
 // kestrel::dds::topic_name(vehicle, suffix) (common/dds/names.h): e.g. ("m100", kStatus) gives
 // "rt/m100/kestrel/status". Several vehicles share a domain by their namespace.
 #pragma once
@@ -21,7 +21,8 @@ inline constexpr std::string_view kRosTopicPrefix = "rt/";
 
 // Topic suffixes (after "rt/<vehicle>/").
 namespace topics {
-// kestrel_msgs/VehicleStatus, ~2 Hz, latched: the daemon's summary (link, authority, flight status ...).
+// kestrel_msgs/VehicleStatus, ~2 Hz, latched: the daemon's summary (link, authority, flight status
+// ...).
 inline constexpr std::string_view kStatus = "kestrel/status";
 // kestrel_msgs/LinkHealth, ~2 Hz, latched: N1 serial link counters.
 inline constexpr std::string_view kLink = "kestrel/link";
@@ -33,16 +34,19 @@ inline constexpr std::string_view kCommand = "kestrel/command";
 inline constexpr std::string_view kCommandAck = "kestrel/command_ack";
 // Standard ROS 2 messages the daemon publishes for ROS tools and loggers (reserved names; the
 // producers appear as the stack grows).
-inline constexpr std::string_view kAutopilotImu = "autopilot/imu";          // sensor_msgs/Imu
-inline constexpr std::string_view kBattery = "battery";                     // sensor_msgs/BatteryState
-inline constexpr std::string_view kOdometry = "odometry";                   // nav_msgs/Odometry
-inline constexpr std::string_view kPose = "pose";                           // geometry_msgs/PoseStamped
-inline constexpr std::string_view kPath = "path";                           // nav_msgs/Path
-inline constexpr std::string_view kGoalPose = "goal_pose";                  // geometry_msgs/PoseStamped (rviz2 "2D Goal Pose")
-inline constexpr std::string_view kDiagnostics = "diagnostics";             // diagnostic_msgs/DiagnosticArray
-inline constexpr std::string_view kCameraImage = "camera/image";            // sensor_msgs/Image
-inline constexpr std::string_view kCameraImageCompressed = "camera/image/compressed";  // sensor_msgs/CompressedImage
-inline constexpr std::string_view kExternalWrench = "control/external_wrench";         // geometry_msgs/WrenchStamped
+inline constexpr std::string_view kAutopilotImu = "autopilot/imu";  // sensor_msgs/Imu
+inline constexpr std::string_view kBattery = "battery";             // sensor_msgs/BatteryState
+inline constexpr std::string_view kOdometry = "odometry";           // nav_msgs/Odometry
+inline constexpr std::string_view kPose = "pose";                   // geometry_msgs/PoseStamped
+inline constexpr std::string_view kPath = "path";                   // nav_msgs/Path
+inline constexpr std::string_view kGoalPose =
+    "goal_pose";  // geometry_msgs/PoseStamped (rviz2 "2D Goal Pose")
+inline constexpr std::string_view kDiagnostics = "diagnostics";   // diagnostic_msgs/DiagnosticArray
+inline constexpr std::string_view kCameraImage = "camera/image";  // sensor_msgs/Image
+inline constexpr std::string_view kCameraImageCompressed =
+    "camera/image/compressed";  // sensor_msgs/CompressedImage
+inline constexpr std::string_view kExternalWrench =
+    "control/external_wrench";  // geometry_msgs/WrenchStamped
 }  // namespace topics
 
 // The QoS a topic is written and read with (mapped to DDS QoS by kestrel::dds::make_qos).
@@ -53,11 +57,11 @@ enum class QosProfile : std::uint8_t {
 };
 
 struct TopicInfo {
-  std::string_view suffix;     // after "rt/<vehicle>/"
-  std::string_view ros_type;   // ROS 2 type, "pkg/msg/Name"
-  std::string_view dds_type;   // DDS type name, "pkg::msg::dds_::Name_"
+  std::string_view suffix;    // after "rt/<vehicle>/"
+  std::string_view ros_type;  // ROS 2 type, "pkg/msg/Name"
+  std::string_view dds_type;  // DDS type name, "pkg::msg::dds_::Name_"
   QosProfile qos;
-  std::string_view producer;   // which program writes it
+  std::string_view producer;  // which program writes it
 };
 
 // Every topic of a vehicle.
@@ -65,7 +69,8 @@ std::span<const TopicInfo> all_topics();
 // The entry of a suffix, or nullptr if the suffix is not one of ours.
 const TopicInfo* find_topic(std::string_view suffix);
 
-// "pkg/msg/Name" -> "pkg::msg::dds_::Name_" (rmw_cyclonedds' rule); "" if the input has not that shape.
+// "pkg/msg/Name" -> "pkg::msg::dds_::Name_" (rmw_cyclonedds' rule); "" if the input has not that
+// shape.
 std::string ros_to_dds_type(std::string_view ros_type);
 // "pkg::msg::dds_::Name_" -> "pkg/msg/Name"; "" if the input has not that shape.
 std::string dds_to_ros_type(std::string_view dds_type);

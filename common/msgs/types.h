@@ -1,4 +1,5 @@
-// The C types idlc generates from common/msgs/idl/*.idl, with C++ names and their topic descriptors.
+// The C types idlc generates from common/msgs/idl/*.idl, with C++ names and their topic
+// descriptors.
 //
 // C type of DDS type pkg::msg::dds_::Name_ is pkg_msg_dds__Name_, its descriptor
 // pkg_msg_dds__Name__desc. Strings are char* and sequences {_maximum, _length, _buffer, _release}:
@@ -22,7 +23,9 @@ template <class T>
 struct TypeTraits;
 
 template <class T>
-concept GeneratedType = requires { TypeTraits<T>::kDescriptor; };
+concept GeneratedType = requires {
+  TypeTraits<T>::kDescriptor;
+};
 
 template <GeneratedType T>
 constexpr const dds_topic_descriptor_t* descriptor() {
@@ -34,15 +37,13 @@ constexpr const char* ros_type_name() {
   return TypeTraits<T>::kRosName;
 }
 
-#define KESTREL_MSGS_TYPE(alias, pkg, name)                           \
-  using alias = pkg##_msg_dds__##name##_;                             \
-  template <>                                                         \
-  struct TypeTraits<alias> {                                          \
-    static constexpr const dds_topic_descriptor_t* kDescriptor =      \
-        &pkg##_msg_dds__##name##__desc;                               \
-    static constexpr const char* kRosName = #pkg "/msg/" #name;       \
+#define KESTREL_MSGS_TYPE(alias, pkg, name)                                                      \
+  using alias = pkg##_msg_dds__##name##_;                                                        \
+  template <>                                                                                    \
+  struct TypeTraits<alias> {                                                                     \
+    static constexpr const dds_topic_descriptor_t* kDescriptor = &pkg##_msg_dds__##name##__desc; \
+    static constexpr const char* kRosName = #pkg "/msg/" #name;                                  \
   };
-
 
 KESTREL_MSGS_TYPE(Time, builtin_interfaces, Time)
 KESTREL_MSGS_TYPE(Duration, builtin_interfaces, Duration)

@@ -104,9 +104,10 @@ int cmd_status(const StatusArgs& a) {
     }
   }
   if (seen == 0) {
-    const std::string who = a.vehicle.empty() ? "no vehicle" : "no status of vehicle '" + a.vehicle + "'";
-    std::fprintf(stderr, "kestrel status: %s seen within %.1f s (DDS domain %u)\n", who.c_str(), a.timeout_s,
-                 participant.domain_id());
+    const std::string who =
+        a.vehicle.empty() ? "no vehicle" : "no status of vehicle '" + a.vehicle + "'";
+    std::fprintf(stderr, "kestrel status: %s seen within %.1f s (DDS domain %u)\n", who.c_str(),
+                 a.timeout_s, participant.domain_id());
     return kExitTimeout;
   }
   return kExitOk;
@@ -157,12 +158,16 @@ int cmd_sim(SimArgs a) {
   SimRunner runner(a.sim);
   auto event = [&](const std::string& what, const std::string& detail) {
     if (a.json) {
-      std::cout << nlohmann::json{{"event", what}, {"detail", detail}, {"vehicle", a.sim.vehicle},
-                                  {"pty_link", runner.pty_link()}, {"run_dir", runner.run_dir()}}
+      std::cout << nlohmann::json{{"event", what},
+                                  {"detail", detail},
+                                  {"vehicle", a.sim.vehicle},
+                                  {"pty_link", runner.pty_link()},
+                                  {"run_dir", runner.run_dir()}}
                        .dump()
                 << std::endl;
     } else {
-      std::fprintf(stderr, "kestrel sim: %s%s%s\n", what.c_str(), detail.empty() ? "" : ": ", detail.c_str());
+      std::fprintf(stderr, "kestrel sim: %s%s%s\n", what.c_str(), detail.empty() ? "" : ": ",
+                   detail.c_str());
     }
   };
   try {
@@ -172,8 +177,10 @@ int cmd_sim(SimArgs a) {
     runner.stop();
     return interrupted() ? kExitInterrupted : kExitChildFailed;
   }
-  event("running", "kestrel-sim and kestreld for vehicle " + a.sim.vehicle + " on " + runner.pty_link() +
-                       (a.sim.lockstep ? " (lockstep " + runner.lockstep_path() + ")" : "") + "; Ctrl-C stops");
+  event("running", "kestrel-sim and kestreld for vehicle " + a.sim.vehicle + " on " +
+                       runner.pty_link() +
+                       (a.sim.lockstep ? " (lockstep " + runner.lockstep_path() + ")" : "") +
+                       "; Ctrl-C stops");
   int rc = kExitOk;
   while (!interrupted()) {
     if (auto died = runner.check()) {
@@ -207,7 +214,8 @@ int cmd_demo(DemoArgs a) {
     std::cout << to_json(r).dump() << std::endl;
   } else {
     std::cout << format_report(r);
-    if (!r.ok && !r.run_dir.empty()) std::cout << "  logs of kestrel-sim and kestreld in " << r.run_dir << "\n";
+    if (!r.ok && !r.run_dir.empty())
+      std::cout << "  logs of kestrel-sim and kestreld in " << r.run_dir << "\n";
   }
   if (r.ok && !a.keep_logs && !r.run_dir.empty()) {
     std::error_code ec;
@@ -223,26 +231,36 @@ void add_vehicle(CLI::App* app, std::string& vehicle, const std::string& help) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"kestrel: the ground station of the Kestrel drone stack (vehicles on DDS domain ROS_DOMAIN_ID)"};
+  CLI::App app{
+      "kestrel: the ground station of the Kestrel drone stack (vehicles on DDS domain "
+      "ROS_DOMAIN_ID)"};
   app.require_subcommand(1);
   app.footer(kExitCodeHelp);
 
   StatusArgs status;
-  CLI::App* status_cmd = app.add_subcommand("status", "Show every vehicle's status and link health");
-  status_cmd->add_option("--vehicle", status.vehicle, "Only this vehicle (default: every vehicle seen)");
-  status_cmd->add_option("--timeout", status.timeout_s, "Seconds to listen (with --watch: 0 = until Ctrl-C)")
+  CLI::App* status_cmd =
+      app.add_subcommand("status", "Show every vehicle's status and link health");
+  status_cmd->add_option("--vehicle", status.vehicle,
+                         "Only this vehicle (default: every vehicle seen)");
+  status_cmd
+      ->add_option("--timeout", status.timeout_s,
+                   "Seconds to listen (with --watch: 0 = until Ctrl-C)")
       ->capture_default_str();
   status_cmd->add_flag("--json", status.json, "One JSON object per vehicle and line");
   status_cmd->add_flag("--watch", status.watch, "Keep printing updates");
   status_cmd->footer(kExitCodeHelp);
 
   SimArgs sim;
-  CLI::App* sim_cmd = app.add_subcommand("sim", "Run kestrel-sim and kestreld locally until Ctrl-C");
-  sim_cmd->add_option("--scenario", sim.sim.scenario, "Scenario file (YAML) for kestrel-sim")->check(CLI::ExistingFile);
+  CLI::App* sim_cmd =
+      app.add_subcommand("sim", "Run kestrel-sim and kestreld locally until Ctrl-C");
+  sim_cmd->add_option("--scenario", sim.sim.scenario, "Scenario file (YAML) for kestrel-sim")
+      ->check(CLI::ExistingFile);
   sim_cmd->add_option("--seed", sim.seed, "Random seed of the simulation");
-  sim_cmd->add_flag("--lockstep", sim.sim.lockstep, "Simulated time advances only as fast as kestreld consumes it");
+  sim_cmd->add_flag("--lockstep", sim.sim.lockstep,
+                    "Simulated time advances only as fast as kestreld consumes it");
   add_vehicle(sim_cmd, sim.sim.vehicle, "Vehicle name (topic namespace)");
-  sim_cmd->add_option("--bin-dir", sim.sim.bin_dir, "Folder of kestrel-sim and kestreld (default: beside kestrel)");
+  sim_cmd->add_option("--bin-dir", sim.sim.bin_dir,
+                      "Folder of kestrel-sim and kestreld (default: beside kestrel)");
   sim_cmd->add_flag("--quiet", sim.quiet, "Children's output to log files in the run folder");
   sim_cmd->add_flag("--json", sim.json, "Events as JSON lines (implies --quiet)");
   sim_cmd->footer(kExitCodeHelp);
@@ -251,7 +269,8 @@ int main(int argc, char** argv) {
   auto add_command = [&](const char* name, const char* help, CommandArgs& args) {
     CLI::App* c = app.add_subcommand(name, help);
     add_vehicle(c, args.vehicle, "Vehicle name");
-    c->add_option("--timeout", args.timeout_s, "Seconds to wait for the vehicle and its acknowledgement")
+    c->add_option("--timeout", args.timeout_s,
+                  "Seconds to wait for the vehicle and its acknowledgement")
         ->capture_default_str();
     c->add_flag("--wait", args.wait_done, "Wait until done (not only accepted)");
     c->add_flag("--json", args.json, "Result as one JSON object");
@@ -259,26 +278,38 @@ int main(int argc, char** argv) {
     return c;
   };
   CLI::App* takeoff_cmd = add_command("takeoff", "Take off with the autopilot's task", takeoff);
-  takeoff_cmd->add_option("--height", takeoff.height_m, "Height above ground to reach, m (default: the daemon's)");
+  takeoff_cmd->add_option("--height", takeoff.height_m,
+                          "Height above ground to reach, m (default: the daemon's)");
   CLI::App* land_cmd = add_command("land", "Land with the autopilot's task", land);
   CLI::App* hold_cmd = add_command("hold", "Hover at the current position", hold);
 
   DemoArgs demo;
-  CLI::App* demo_cmd = app.add_subcommand("demo", "Take off, hold and land a simulated vehicle; print a summary");
-  demo_cmd->add_option("--scenario", demo.demo.sim.scenario, "Scenario file for kestrel-sim")->check(CLI::ExistingFile);
+  CLI::App* demo_cmd =
+      app.add_subcommand("demo", "Take off, hold and land a simulated vehicle; print a summary");
+  demo_cmd->add_option("--scenario", demo.demo.sim.scenario, "Scenario file for kestrel-sim")
+      ->check(CLI::ExistingFile);
   demo_cmd->add_option("--seed", demo.seed, "Random seed of the simulation");
-  demo_cmd->add_flag("--lockstep", demo.demo.sim.lockstep, "Run the simulator in lockstep with kestreld");
+  demo_cmd->add_flag("--lockstep", demo.demo.sim.lockstep,
+                     "Run the simulator in lockstep with kestreld");
   add_vehicle(demo_cmd, demo.demo.sim.vehicle, "Vehicle name");
   demo_cmd->add_option("--bin-dir", demo.demo.sim.bin_dir,
                        "Folder of kestrel-sim and kestreld (default: beside kestrel)");
-  demo_cmd->add_flag("--attach", demo.demo.attach, "Fly a vehicle that is already running (start nothing)");
-  demo_cmd->add_option("--height", demo.demo.takeoff_height_m, "Take-off height, m")->capture_default_str();
-  demo_cmd->add_option("--hold", demo.demo.hold_s, "Seconds to hold in the air")->capture_default_str();
-  demo_cmd->add_option("--ready-timeout", demo.demo.ready_timeout_s, "Seconds to wait for link and authority")
+  demo_cmd->add_flag("--attach", demo.demo.attach,
+                     "Fly a vehicle that is already running (start nothing)");
+  demo_cmd->add_option("--height", demo.demo.takeoff_height_m, "Take-off height, m")
       ->capture_default_str();
-  demo_cmd->add_option("--step-timeout", demo.demo.step_timeout_s, "Seconds allowed for take-off and for landing")
+  demo_cmd->add_option("--hold", demo.demo.hold_s, "Seconds to hold in the air")
       ->capture_default_str();
-  demo_cmd->add_flag("--keep-logs", demo.keep_logs, "Keep the children's logs after a successful run");
+  demo_cmd
+      ->add_option("--ready-timeout", demo.demo.ready_timeout_s,
+                   "Seconds to wait for link and authority")
+      ->capture_default_str();
+  demo_cmd
+      ->add_option("--step-timeout", demo.demo.step_timeout_s,
+                   "Seconds allowed for take-off and for landing")
+      ->capture_default_str();
+  demo_cmd->add_flag("--keep-logs", demo.keep_logs,
+                     "Keep the children's logs after a successful run");
   demo_cmd->add_flag("--json", demo.json, "Summary as one JSON object (no progress lines)");
   demo_cmd->footer(kExitCodeHelp);
 
@@ -297,9 +328,12 @@ int main(int argc, char** argv) {
   try {
     if (status_cmd->parsed()) return cmd_status(status);
     if (sim_cmd->parsed()) return cmd_sim(sim);
-    if (takeoff_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF, takeoff);
-    if (land_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_LAND, land);
-    if (hold_cmd->parsed()) return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD, hold);
+    if (takeoff_cmd->parsed())
+      return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF, takeoff);
+    if (land_cmd->parsed())
+      return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_LAND, land);
+    if (hold_cmd->parsed())
+      return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD, hold);
     if (demo_cmd->parsed()) return cmd_demo(demo);
   } catch (const std::invalid_argument& e) {
     return usage_error(e.what());

@@ -2,8 +2,8 @@
 
 #include <unistd.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <thread>
 
 #include "common/dds/names.h"
@@ -19,11 +19,13 @@ namespace {
 constexpr std::int64_t kSliceNs = 50'000'000;
 
 std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 std::int64_t steady_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -37,13 +39,20 @@ std::string make_source() {
 
 const char* to_string(CommandOutcome outcome) {
   switch (outcome) {
-    case CommandOutcome::kAccepted: return "accepted";
-    case CommandOutcome::kRejected: return "rejected";
-    case CommandOutcome::kDone: return "done";
-    case CommandOutcome::kFailed: return "failed";
-    case CommandOutcome::kTimeout: return "timeout";
-    case CommandOutcome::kNoVehicle: return "no_vehicle";
-    case CommandOutcome::kInterrupted: return "interrupted";
+    case CommandOutcome::kAccepted:
+      return "accepted";
+    case CommandOutcome::kRejected:
+      return "rejected";
+    case CommandOutcome::kDone:
+      return "done";
+    case CommandOutcome::kFailed:
+      return "failed";
+    case CommandOutcome::kTimeout:
+      return "timeout";
+    case CommandOutcome::kNoVehicle:
+      return "no_vehicle";
+    case CommandOutcome::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -51,21 +60,28 @@ const char* to_string(CommandOutcome outcome) {
 int exit_code(CommandOutcome outcome) {
   switch (outcome) {
     case CommandOutcome::kAccepted:
-    case CommandOutcome::kDone: return kExitOk;
-    case CommandOutcome::kRejected: return kExitRejected;
-    case CommandOutcome::kFailed: return kExitFailure;
+    case CommandOutcome::kDone:
+      return kExitOk;
+    case CommandOutcome::kRejected:
+      return kExitRejected;
+    case CommandOutcome::kFailed:
+      return kExitFailure;
     case CommandOutcome::kTimeout:
-    case CommandOutcome::kNoVehicle: return kExitTimeout;
-    case CommandOutcome::kInterrupted: return kExitInterrupted;
+    case CommandOutcome::kNoVehicle:
+      return kExitTimeout;
+    case CommandOutcome::kInterrupted:
+      return kExitInterrupted;
   }
   return kExitFailure;
 }
 
 nlohmann::json to_json(const CommandResult& r) {
   nlohmann::json acks = nlohmann::json::array();
-  for (const AckEvent& a : r.acks) acks.push_back({{"state", ack_state_name(a.state)}, {"reason", a.reason}, {"t_s", a.t_s}});
-  return nlohmann::json{{"vehicle", r.vehicle},     {"command", r.kind},      {"request_id", r.request_id},
-                        {"outcome", to_string(r.outcome)}, {"reason", r.reason}, {"acks", acks},
+  for (const AckEvent& a : r.acks)
+    acks.push_back({{"state", ack_state_name(a.state)}, {"reason", a.reason}, {"t_s", a.t_s}});
+  return nlohmann::json{{"vehicle", r.vehicle},       {"command", r.kind},
+                        {"request_id", r.request_id}, {"outcome", to_string(r.outcome)},
+                        {"reason", r.reason},         {"acks", acks},
                         {"elapsed_s", r.elapsed_s}};
 }
 
@@ -86,7 +102,8 @@ bool CommandClient::wait_for_vehicle(std::int64_t timeout_ns) const {
 
 std::uint64_t CommandClient::send(const CommandRequest& request) {
   // Fresh and increasing: wall-clock ns, bumped if two requests fall in the same ns.
-  const std::uint64_t id = std::max<std::uint64_t>(static_cast<std::uint64_t>(wall_ns()), last_id_ + 1);
+  const std::uint64_t id =
+      std::max<std::uint64_t>(static_cast<std::uint64_t>(wall_ns()), last_id_ + 1);
   last_id_ = id;
   dds::Sample<msgs::Command> cmd;
   cmd->header.stamp = dds::to_ros_time(wall_ns());
@@ -114,7 +131,8 @@ CommandResult CommandClient::wait(std::uint64_t request_id, std::uint8_t kind, b
   for (;;) {
     while (auto ack = acks_.take()) {
       if ((*ack)->request_id != request_id || dds::str((*ack)->source) != source_) continue;
-      AckEvent e{(*ack)->state, std::string(dds::str((*ack)->reason)), static_cast<double>(steady_ns() - start) * 1e-9};
+      AckEvent e{(*ack)->state, std::string(dds::str((*ack)->reason)),
+                 static_cast<double>(steady_ns() - start) * 1e-9};
       r.acks.push_back(e);
       r.reason = e.reason;
       r.elapsed_s = e.t_s;
@@ -125,10 +143,17 @@ CommandResult CommandClient::wait(std::uint64_t request_id, std::uint8_t kind, b
             return r;
           }
           break;
-        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED: r.outcome = CommandOutcome::kRejected; return r;
-        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE: r.outcome = CommandOutcome::kDone; return r;
-        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_FAILED: r.outcome = CommandOutcome::kFailed; return r;
-        default: break;
+        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED:
+          r.outcome = CommandOutcome::kRejected;
+          return r;
+        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE:
+          r.outcome = CommandOutcome::kDone;
+          return r;
+        case kestrel_msgs_msg_dds__CommandAck_Constants_STATE_FAILED:
+          r.outcome = CommandOutcome::kFailed;
+          return r;
+        default:
+          break;
       }
     }
     const std::int64_t now = steady_ns();
@@ -148,7 +173,8 @@ CommandResult CommandClient::wait(std::uint64_t request_id, std::uint8_t kind, b
   }
 }
 
-CommandResult CommandClient::run(const CommandRequest& request, bool until_done, std::int64_t timeout_ns) {
+CommandResult CommandClient::run(const CommandRequest& request, bool until_done,
+                                 std::int64_t timeout_ns) {
   const std::int64_t start = steady_ns();
   if (!wait_for_vehicle(timeout_ns)) {
     CommandResult r;

@@ -17,20 +17,28 @@
 namespace kestrel::gcs {
 
 struct CommandRequest {
-  std::uint8_t kind = 0;                 // kestrel_msgs Command_Constants KIND_*
-  double target_height_m = NAN;          // takeoff height; NaN = the daemon's default
+  std::uint8_t kind = 0;                         // kestrel_msgs Command_Constants KIND_*
+  double target_height_m = NAN;                  // takeoff height; NaN = the daemon's default
   double x_w_m = NAN, y_w_m = NAN, z_w_m = NAN;  // goto target, world frame
-  double yaw_w_rad = NAN;                // goto yaw; NaN = keep
+  double yaw_w_rad = NAN;                        // goto yaw; NaN = keep
   std::vector<double> params;
 };
 
 struct AckEvent {
-  std::uint8_t state = 0;   // CommandAck_Constants STATE_*
+  std::uint8_t state = 0;  // CommandAck_Constants STATE_*
   std::string reason;
-  double t_s = 0;           // seconds after sending
+  double t_s = 0;  // seconds after sending
 };
 
-enum class CommandOutcome { kAccepted, kRejected, kDone, kFailed, kTimeout, kNoVehicle, kInterrupted };
+enum class CommandOutcome {
+  kAccepted,
+  kRejected,
+  kDone,
+  kFailed,
+  kTimeout,
+  kNoVehicle,
+  kInterrupted
+};
 const char* to_string(CommandOutcome outcome);
 int exit_code(CommandOutcome outcome);
 
@@ -39,7 +47,7 @@ struct CommandResult {
   std::string kind;
   std::uint64_t request_id = 0;
   CommandOutcome outcome = CommandOutcome::kTimeout;
-  std::string reason;           // last ack's reason, or ours for timeouts
+  std::string reason;  // last ack's reason, or ours for timeouts
   std::vector<AckEvent> acks;
   double elapsed_s = 0;
 };
@@ -60,7 +68,8 @@ class CommandClient {
 
   // Follows the acks of `request_id` until the outcome is known: accepted (if !until_done),
   // rejected, done or failed; kTimeout after timeout_ns; kInterrupted if `interrupted()` says so.
-  CommandResult wait(std::uint64_t request_id, std::uint8_t kind, bool until_done, std::int64_t timeout_ns);
+  CommandResult wait(std::uint64_t request_id, std::uint8_t kind, bool until_done,
+                     std::int64_t timeout_ns);
 
   // wait_for_vehicle + send + wait; kNoVehicle if nothing listens within the timeout.
   CommandResult run(const CommandRequest& request, bool until_done, std::int64_t timeout_ns);

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstdarg>
+#include <cstdio>
 #include <memory>
 
 #include "common/dds/names.h"
@@ -26,11 +26,14 @@ double steady_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 bool on_ground(std::uint8_t flight_status) {
   return flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY ||
-         flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_FINISHED_LANDING;
+         flight_status ==
+             kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_FINISHED_LANDING;
 }
 
 class Demo {
@@ -51,7 +54,8 @@ class Demo {
       status_ = std::make_unique<dds::Reader<msgs::VehicleStatus>>(
           *participant_, dds::topic_name(v, msgs::topics::kStatus), msgs::QosProfile::kLatched);
       state_ = std::make_unique<dds::Reader<msgs::AutopilotState>>(
-          *participant_, dds::topic_name(v, msgs::topics::kAutopilotState), msgs::QosProfile::kSensorData);
+          *participant_, dds::topic_name(v, msgs::topics::kAutopilotState),
+          msgs::QosProfile::kSensorData);
       commands_ = std::make_unique<CommandClient>(*participant_, v);
 
       if (step_ready() && step_takeoff() && step_hold() && step_land()) report_.ok = true;
@@ -66,7 +70,8 @@ class Demo {
     }
     report_.total_s = steady_s() - t0_;
     if (flying_samples_ > 0 && flying_end_s_ > flying_start_s_) {
-      report_.broadcast_rate_hz = static_cast<double>(flying_samples_) / (flying_end_s_ - flying_start_s_);
+      report_.broadcast_rate_hz =
+          static_cast<double>(flying_samples_) / (flying_end_s_ - flying_start_s_);
     }
     report_.exit_code = report_.ok ? kExitOk : report_.exit_code;
     return report_;
@@ -123,7 +128,9 @@ class Demo {
     for (;;) {
       if (!pump(step)) return false;
       if (pred()) return true;
-      if (steady_s() > deadline) return fail(step, "timeout after " + std::to_string(timeout_s) + " s: " + what, kExitTimeout);
+      if (steady_s() > deadline)
+        return fail(step, "timeout after " + std::to_string(timeout_s) + " s: " + what,
+                    kExitTimeout);
       state_->wait_for_data(kSliceNs);
     }
   }
@@ -132,33 +139,41 @@ class Demo {
     CommandRequest req;
     req.kind = kind;
     req.target_height_m = height_m;
-    const CommandResult r =
-        commands_->run(req, /*until_done=*/false, static_cast<std::int64_t>(o_.ack_timeout_s * 1e9));
-    say("%s: %s%s%s", command_kind_name(kind).c_str(), to_string(r.outcome), r.reason.empty() ? "" : ": ",
-        r.reason.c_str());
+    const CommandResult r = commands_->run(req, /*until_done=*/false,
+                                           static_cast<std::int64_t>(o_.ack_timeout_s * 1e9));
+    say("%s: %s%s%s", command_kind_name(kind).c_str(), to_string(r.outcome),
+        r.reason.empty() ? "" : ": ", r.reason.c_str());
     if (r.outcome == CommandOutcome::kAccepted || r.outcome == CommandOutcome::kDone) return true;
-    return fail(step, command_kind_name(kind) + " " + to_string(r.outcome) + (r.reason.empty() ? "" : ": " + r.reason),
+    return fail(step,
+                command_kind_name(kind) + " " + to_string(r.outcome) +
+                    (r.reason.empty() ? "" : ": " + r.reason),
                 exit_code(r.outcome));
   }
 
   bool step_ready() {
     say("waiting for link up and control authority");
-    const bool ok = wait_until("ready", o_.ready_timeout_s, "vehicle status with link up and authority obtained", [&] {
-      return status_last_ && (*status_last_)->link_state == kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_UP &&
-             (*status_last_)->authority_state == kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED;
-    });
+    const bool ok = wait_until(
+        "ready", o_.ready_timeout_s, "vehicle status with link up and authority obtained", [&] {
+          return status_last_ &&
+                 (*status_last_)->link_state ==
+                     kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_UP &&
+                 (*status_last_)->authority_state ==
+                     kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED;
+        });
     if (!ok && status_last_) {
-      report_.failure += " (last status: link " + link_state_name((*status_last_)->link_state) + ", authority " +
-                         authority_state_name((*status_last_)->authority_state) + ", driver " +
-                         std::string(dds::str((*status_last_)->driver_state)) +
-                         (dds::str((*status_last_)->last_error).empty()
-                              ? std::string()
-                              : ", last error: " + std::string(dds::str((*status_last_)->last_error))) +
-                         ")";
+      report_.failure +=
+          " (last status: link " + link_state_name((*status_last_)->link_state) + ", authority " +
+          authority_state_name((*status_last_)->authority_state) + ", driver " +
+          std::string(dds::str((*status_last_)->driver_state)) +
+          (dds::str((*status_last_)->last_error).empty()
+               ? std::string()
+               : ", last error: " + std::string(dds::str((*status_last_)->last_error))) +
+          ")";
     }
     if (!ok) return false;
     report_.ready_s = steady_s() - t0_;
-    say("ready: link up, authority obtained, broadcast %.1f Hz", static_cast<double>((*status_last_)->broadcast_rate_hz));
+    say("ready: link up, authority obtained, broadcast %.1f Hz",
+        static_cast<double>((*status_last_)->broadcast_rate_hz));
     return true;
   }
 
@@ -166,11 +181,17 @@ class Demo {
     const double start = steady_s();
     counting_ = true;
     flying_start_s_ = start;
-    if (!command("takeoff", kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF, o_.takeoff_height_m)) return false;
-    if (!wait_until("takeoff", o_.step_timeout_s, "in the air above " + std::to_string(o_.airborne_height_m) + " m", [&] {
-          return have_state_ && flight_status_ == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR &&
-                 height_m_ > o_.airborne_height_m;
-        })) {
+    if (!command("takeoff", kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF,
+                 o_.takeoff_height_m))
+      return false;
+    if (!wait_until(
+            "takeoff", o_.step_timeout_s,
+            "in the air above " + std::to_string(o_.airborne_height_m) + " m", [&] {
+              return have_state_ &&
+                     flight_status_ ==
+                         kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR &&
+                     height_m_ > o_.airborne_height_m;
+            })) {
       report_.failure += " (flight status " + flight_status_name(flight_status_) + ", height " +
                          std::to_string(height_m_) + " m)";
       return false;
@@ -184,10 +205,13 @@ class Demo {
     const double start = steady_s();
     if (!command("hold", kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD)) return false;
     const double until = start + o_.hold_s;
-    if (!wait_until("hold", o_.hold_s + 1.0, "hold", [&] { return steady_s() >= until; })) return false;
+    if (!wait_until("hold", o_.hold_s + 1.0, "hold", [&] { return steady_s() >= until; }))
+      return false;
     if (flight_status_ != kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR) {
-      return fail("hold", "left the air while holding (flight status " + flight_status_name(flight_status_) + ")",
-                  kExitFailure);
+      return fail(
+          "hold",
+          "left the air while holding (flight status " + flight_status_name(flight_status_) + ")",
+          kExitFailure);
     }
     report_.hold_s = steady_s() - start;
     say("held %.1f s at %.2f m", report_.hold_s, height_m_);
@@ -230,14 +254,19 @@ class Demo {
 
 std::optional<std::string> DemoOptions::validate() const {
   if (auto e = sim.validate()) return e;
-  if (!(takeoff_height_m > airborne_height_m)) return "take-off height must be above the airborne threshold";
-  if (!(airborne_height_m > landed_height_m)) return "airborne threshold must be above the landed threshold";
+  if (!(takeoff_height_m > airborne_height_m))
+    return "take-off height must be above the airborne threshold";
+  if (!(airborne_height_m > landed_height_m))
+    return "airborne threshold must be above the landed threshold";
   if (!(hold_s >= 0)) return "hold time must be >= 0 s";
-  if (!(ready_timeout_s > 0 && step_timeout_s > 0 && ack_timeout_s > 0)) return "timeouts must be > 0 s";
+  if (!(ready_timeout_s > 0 && step_timeout_s > 0 && ack_timeout_s > 0))
+    return "timeouts must be > 0 s";
   return std::nullopt;
 }
 
-DemoReport run_demo(const DemoOptions& options, std::FILE* progress) { return Demo(options, progress).run(); }
+DemoReport run_demo(const DemoOptions& options, std::FILE* progress) {
+  return Demo(options, progress).run();
+}
 
 nlohmann::json to_json(const DemoReport& r) {
   return nlohmann::json{{"ok", r.ok},
@@ -258,18 +287,20 @@ nlohmann::json to_json(const DemoReport& r) {
 
 std::string format_report(const DemoReport& r) {
   char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "demo %s%s%s\n"
-                "  ready after      %6.2f s\n"
-                "  take-off         %6.2f s\n"
-                "  hold             %6.2f s\n"
-                "  landing          %6.2f s\n"
-                "  total            %6.2f s\n"
-                "  max height       %6.2f m\n"
-                "  broadcast rate   %6.1f Hz seen here, %.1f Hz reported by kestreld (%llu samples)\n",
-                r.ok ? "ok" : "FAILED", r.ok ? "" : (" at " + r.failed_step + ": ").c_str(), r.ok ? "" : r.failure.c_str(),
-                r.ready_s, r.takeoff_s, r.hold_s, r.landing_s, r.total_s, r.max_height_m, r.broadcast_rate_hz,
-                r.reported_broadcast_rate_hz, static_cast<unsigned long long>(r.autopilot_samples));
+  std::snprintf(
+      buf, sizeof buf,
+      "demo %s%s%s\n"
+      "  ready after      %6.2f s\n"
+      "  take-off         %6.2f s\n"
+      "  hold             %6.2f s\n"
+      "  landing          %6.2f s\n"
+      "  total            %6.2f s\n"
+      "  max height       %6.2f m\n"
+      "  broadcast rate   %6.1f Hz seen here, %.1f Hz reported by kestreld (%llu samples)\n",
+      r.ok ? "ok" : "FAILED", r.ok ? "" : (" at " + r.failed_step + ": ").c_str(),
+      r.ok ? "" : r.failure.c_str(), r.ready_s, r.takeoff_s, r.hold_s, r.landing_s, r.total_s,
+      r.max_height_m, r.broadcast_rate_hz, r.reported_broadcast_rate_hz,
+      static_cast<unsigned long long>(r.autopilot_samples));
   return buf;
 }
 

@@ -1,15 +1,17 @@
-// Exit codes of every `kestrel` command: one table, shown in `kestrel --help`, that scripts rely on.
+// Exit codes of every `kestrel` command: one table, shown in `kestrel --help`, that scripts rely
+// on.
 #pragma once
 
 namespace kestrel::gcs {
 
 enum ExitCode : int {
-  kExitOk = 0,           // the operation succeeded
-  kExitFailure = 1,      // the operation failed (command failed, demo step failed, DDS error ...)
-  kExitUsage = 2,        // bad command line (unknown option, invalid value or vehicle name)
-  kExitTimeout = 3,      // timed out, or no vehicle seen / listening
-  kExitRejected = 4,     // the vehicle rejected the command
-  kExitChildFailed = 5,  // a program started by `kestrel sim` / `kestrel demo` could not start or died
+  kExitOk = 0,        // the operation succeeded
+  kExitFailure = 1,   // the operation failed (command failed, demo step failed, DDS error ...)
+  kExitUsage = 2,     // bad command line (unknown option, invalid value or vehicle name)
+  kExitTimeout = 3,   // timed out, or no vehicle seen / listening
+  kExitRejected = 4,  // the vehicle rejected the command
+  kExitChildFailed =
+      5,  // a program started by `kestrel sim` / `kestrel demo` could not start or died
   kExitInterrupted = 130,  // stopped by Ctrl-C / SIGTERM before the operation finished
 };
 

@@ -13,8 +13,8 @@ std::string lookup(const std::array<const char*, N>& names, std::uint8_t code) {
   return "unknown(" + std::to_string(code) + ")";
 }
 
-constexpr std::array<const char*, 9> kKinds = {"none", "takeoff", "land", "hold", "goto", "release", "obtain",
-                                               "go_home", "abort"};
+constexpr std::array<const char*, 9> kKinds = {"none",    "takeoff", "land",    "hold", "goto",
+                                               "release", "obtain",  "go_home", "abort"};
 static_assert(kestrel_msgs_msg_dds__Command_Constants_KIND_ABORT == 8);
 static_assert(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF == 1);
 
@@ -27,17 +27,21 @@ std::string link_state_name(std::uint8_t code) {
 
 std::string authority_state_name(std::uint8_t code) {
   static_assert(kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_LOST == 5);
-  return lookup(std::array<const char*, 6>{"unknown", "released", "requesting", "obtained", "refused", "lost"}, code);
+  return lookup(std::array<const char*, 6>{"unknown", "released", "requesting", "obtained",
+                                           "refused", "lost"},
+                code);
 }
 
 std::string flight_status_name(std::uint8_t code) {
   static_assert(kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_FINISHED_LANDING == 5);
-  return lookup(std::array<const char*, 6>{"unknown", "standby", "taking_off", "in_air", "landing", "finished_landing"},
+  return lookup(std::array<const char*, 6>{"unknown", "standby", "taking_off", "in_air", "landing",
+                                           "finished_landing"},
                 code);
 }
 
 std::string control_device_name(std::uint8_t code) {
-  if (code == kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_UNKNOWN) return "unknown";
+  if (code == kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_UNKNOWN)
+    return "unknown";
   return lookup(std::array<const char*, 3>{"remote", "mobile", "onboard"}, code);
 }
 

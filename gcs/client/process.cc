@@ -23,11 +23,13 @@ std::string executable_dir() {
   return exe.parent_path().string();
 }
 
-ChildProcess::ChildProcess(std::string name, std::vector<std::string> argv, const std::string& log_path)
+ChildProcess::ChildProcess(std::string name, std::vector<std::string> argv,
+                           const std::string& log_path)
     : name_(std::move(name)) {
   if (argv.empty()) throw std::invalid_argument(name_ + ": empty command line");
   if (access(argv[0].c_str(), X_OK) != 0) {
-    throw std::runtime_error("cannot start " + name_ + ": " + argv[0] + ": " + std::strerror(errno));
+    throw std::runtime_error("cannot start " + name_ + ": " + argv[0] + ": " +
+                             std::strerror(errno));
   }
   std::vector<char*> args;
   for (auto& a : argv) args.push_back(a.data());
@@ -35,7 +37,8 @@ ChildProcess::ChildProcess(std::string name, std::vector<std::string> argv, cons
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   if (!log_path.empty()) {
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
+                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
     posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   }
   // Own process group: a Ctrl-C on the terminal reaches only kestrel, which then stops the
@@ -65,7 +68,8 @@ void ChildProcess::record(int status) {
     exit_text_ = "exited with status " + std::to_string(WEXITSTATUS(status));
   } else if (WIFSIGNALED(status)) {
     clean_ = false;
-    exit_text_ = "killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+    exit_text_ = "killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+                 strsignal(WTERMSIG(status)) + ")";
   } else {
     exit_text_ = "ended";
   }
@@ -93,7 +97,8 @@ bool ChildProcess::stop(std::int64_t grace_ns) {
   kill(pid_, SIGKILL);
   int status = 0;
   if (waitpid(pid_, &status, 0) == pid_) record(status);
-  exit_text_ += " (SIGKILL after " + std::to_string(grace_ns / 1'000'000) + " ms without stopping on SIGINT)";
+  exit_text_ +=
+      " (SIGKILL after " + std::to_string(grace_ns / 1'000'000) + " ms without stopping on SIGINT)";
   return false;
 }
 

@@ -17,7 +17,8 @@ std::string executable_dir();
 class ChildProcess {
  public:
   // Starts argv[0] (a path) with the arguments; stdout and stderr go to `log_path` if not empty
-  // (appended), else are inherited. Throws std::runtime_error naming the program if it cannot start.
+  // (appended), else are inherited. Throws std::runtime_error naming the program if it cannot
+  // start.
   ChildProcess(std::string name, std::vector<std::string> argv, const std::string& log_path = "");
   ~ChildProcess();  // stops it if still running
   ChildProcess(const ChildProcess&) = delete;
@@ -32,7 +33,8 @@ class ChildProcess {
   // 0 if it exited normally with status 0.
   bool exited_cleanly() const { return exited_ && clean_; }
 
-  // SIGINT, wait up to grace_ns, then SIGKILL and wait. Returns true if it stopped within the grace.
+  // SIGINT, wait up to grace_ns, then SIGKILL and wait. Returns true if it stopped within the
+  // grace.
   bool stop(std::int64_t grace_ns);
 
  private:

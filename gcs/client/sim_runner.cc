@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 
 std::optional<std::string> SimOptions::validate() const {
   if (auto e = dds::vehicle_name_error(vehicle)) return *e;
-  if (!scenario.empty() && !fs::is_regular_file(scenario)) return "scenario file '" + scenario + "' does not exist";
+  if (!scenario.empty() && !fs::is_regular_file(scenario))
+    return "scenario file '" + scenario + "' does not exist";
   if (!(start_timeout_s > 0)) return "start timeout must be > 0 s";
   if (!(stop_grace_s > 0)) return "stop grace must be > 0 s";
   return std::nullopt;
@@ -26,10 +27,13 @@ SimRunner::SimRunner(SimOptions options) : opt_(std::move(options)) {
   if (auto e = opt_.validate()) throw std::invalid_argument(*e);
   if (opt_.bin_dir.empty()) opt_.bin_dir = executable_dir();
   std::string tmpl = "/tmp/kestrel-" + opt_.vehicle + "-XXXXXX";
-  if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("cannot create a run folder " + tmpl);
+  if (mkdtemp(tmpl.data()) == nullptr)
+    throw std::runtime_error("cannot create a run folder " + tmpl);
   run_dir_ = tmpl;
   pty_link_ = run_dir_ + "/n1";
-  if (opt_.lockstep) lockstep_path_ = "/dev/shm/kestrel-" + opt_.vehicle + "-" + std::to_string(getpid()) + ".lockstep";
+  if (opt_.lockstep)
+    lockstep_path_ =
+        "/dev/shm/kestrel-" + opt_.vehicle + "-" + std::to_string(getpid()) + ".lockstep";
 }
 
 SimRunner::~SimRunner() { stop(); }
@@ -39,7 +43,8 @@ std::string SimRunner::log_path(const std::string& name) const {
 }
 
 std::vector<std::string> SimRunner::sim_command() const {
-  std::vector<std::string> cmd = {opt_.bin_dir + "/kestrel-sim", "--pty-link", pty_link_, "--vehicle", opt_.vehicle};
+  std::vector<std::string> cmd = {opt_.bin_dir + "/kestrel-sim", "--pty-link", pty_link_,
+                                  "--vehicle", opt_.vehicle};
   if (!opt_.scenario.empty()) cmd.insert(cmd.end(), {"--scenario", opt_.scenario});
   if (opt_.seed) cmd.insert(cmd.end(), {"--seed", std::to_string(*opt_.seed)});
   if (opt_.lockstep) cmd.insert(cmd.end(), {"--lockstep", lockstep_path_});
@@ -47,26 +52,30 @@ std::vector<std::string> SimRunner::sim_command() const {
 }
 
 std::vector<std::string> SimRunner::daemon_command() const {
-  std::vector<std::string> cmd = {opt_.bin_dir + "/kestreld", "--n1-port", pty_link_, "--vehicle", opt_.vehicle};
+  std::vector<std::string> cmd = {opt_.bin_dir + "/kestreld", "--n1-port", pty_link_, "--vehicle",
+                                  opt_.vehicle};
   if (opt_.lockstep) cmd.insert(cmd.end(), {"--lockstep", lockstep_path_});
   return cmd;
 }
 
 void SimRunner::start() {
   sim_ = std::make_unique<ChildProcess>("kestrel-sim", sim_command(), log_path("kestrel-sim"));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(opt_.start_timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(opt_.start_timeout_s);
   for (;;) {
     std::error_code ec;
     const bool link_ready = fs::exists(pty_link_, ec);  // follows the symlink: the pty exists
     const bool lockstep_ready = !opt_.lockstep || fs::exists(lockstep_path_, ec);
     if (link_ready && lockstep_ready) break;
     if (!sim_->running()) {
-      throw std::runtime_error("kestrel-sim " + sim_->exit_description() + " before creating its pty link " +
-                               pty_link_ + (opt_.log_to_files ? "; log: " + log_path("kestrel-sim") : ""));
+      throw std::runtime_error("kestrel-sim " + sim_->exit_description() +
+                               " before creating its pty link " + pty_link_ +
+                               (opt_.log_to_files ? "; log: " + log_path("kestrel-sim") : ""));
     }
     if (interrupted()) throw std::runtime_error("interrupted while starting kestrel-sim");
     if (std::chrono::steady_clock::now() > deadline) {
-      throw std::runtime_error("kestrel-sim did not create " + (link_ready ? lockstep_path_ : pty_link_) + " within " +
+      throw std::runtime_error("kestrel-sim did not create " +
+                               (link_ready ? lockstep_path_ : pty_link_) + " within " +
                                std::to_string(opt_.start_timeout_s) + " s");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -19,13 +19,13 @@ namespace kestrel::gcs {
 
 struct SimOptions {
   std::string vehicle = "m100";
-  std::string scenario;              // "" = the simulator's default
+  std::string scenario;  // "" = the simulator's default
   std::optional<std::uint64_t> seed;
   bool lockstep = false;
-  std::string bin_dir;               // "" = the folder of this executable
-  bool log_to_files = false;         // children's output to <run>/<name>.log instead of ours
-  double start_timeout_s = 10.0;     // for the pty link (and lockstep file) to appear
-  double stop_grace_s = 5.0;         // SIGINT -> SIGKILL
+  std::string bin_dir;            // "" = the folder of this executable
+  bool log_to_files = false;      // children's output to <run>/<name>.log instead of ours
+  double start_timeout_s = 10.0;  // for the pty link (and lockstep file) to appear
+  double stop_grace_s = 5.0;      // SIGINT -> SIGKILL
 
   // Empty if valid, else the reason (vehicle name, missing scenario file, timeouts).
   std::optional<std::string> validate() const;
@@ -40,7 +40,7 @@ class SimRunner {
   // reason (program missing, died at start, no pty link in time).
   void start();
   // Empty while both run; else which one died and how ("kestreld exited with status 1; log: ...").
-  std::optional<std::string> check() ;
+  std::optional<std::string> check();
   // Stops kestreld then kestrel-sim (SIGINT, grace, SIGKILL). Returns a note per child that had to
   // be killed or had failed, empty when both stopped cleanly.
   std::vector<std::string> stop();

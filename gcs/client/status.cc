@@ -12,7 +12,9 @@ namespace kestrel::gcs {
 namespace {
 constexpr std::int64_t kPollSliceNs = 20'000'000;
 
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 }  // namespace
 
 struct StatusMonitor::Subscription {
@@ -46,7 +48,8 @@ std::vector<std::string> StatusMonitor::poll(std::int64_t timeout_ns) {
   if (watcher_) {
     for (const dds::Publication& pub : watcher_->poll(slice)) {
       if (!pub.alive || pub.type_name != "kestrel_msgs::msg::dds_::VehicleStatus_") continue;
-      if (auto parsed = dds::parse_topic_name(pub.topic_name); parsed && parsed->suffix == msgs::topics::kStatus) {
+      if (auto parsed = dds::parse_topic_name(pub.topic_name);
+          parsed && parsed->suffix == msgs::topics::kStatus) {
         subscribe(parsed->vehicle);
       }
     }
@@ -118,13 +121,15 @@ nlohmann::json to_json(const msgs::LinkHealth& l) {
       {"sequence_gaps", l.sequence_gaps},
       {"retransmissions", l.retransmissions},
       {"ack_timeouts", l.ack_timeouts},
-      {"last_frame_age_s", l.last_frame_age_ns < 0 ? nlohmann::json(nullptr)
-                                                   : nlohmann::json(static_cast<double>(l.last_frame_age_ns) * 1e-9)},
+      {"last_frame_age_s", l.last_frame_age_ns < 0
+                               ? nlohmann::json(nullptr)
+                               : nlohmann::json(static_cast<double>(l.last_frame_age_ns) * 1e-9)},
   };
 }
 
 nlohmann::json to_json(const VehicleView& view) {
-  nlohmann::json j = view.status ? to_json(**view.status) : nlohmann::json{{"vehicle", view.vehicle}};
+  nlohmann::json j =
+      view.status ? to_json(**view.status) : nlohmann::json{{"vehicle", view.vehicle}};
   j["vehicle"] = view.vehicle;  // the topic's namespace is authoritative
   j["link"] = view.link ? to_json(**view.link) : nlohmann::json(nullptr);
   return j;
@@ -133,9 +138,10 @@ nlohmann::json to_json(const VehicleView& view) {
 std::string format_table(const std::map<std::string, VehicleView>& views) {
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8s %8s %-12s %-14s %9s\n", "VEHICLE",
-                "LINK", "AUTHORITY", "DRIVER", "FLIGHT", "BATT%", "CONTROL", "MODE", "BCAST_HZ", "SETPT_HZ",
-                "ESTIMATOR", "CONTROLLER", "UPTIME_S");
+  std::snprintf(line, sizeof line,
+                "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8s %8s %-12s %-14s %9s\n", "VEHICLE",
+                "LINK", "AUTHORITY", "DRIVER", "FLIGHT", "BATT%", "CONTROL", "MODE", "BCAST_HZ",
+                "SETPT_HZ", "ESTIMATOR", "CONTROLLER", "UPTIME_S");
   out += line;
   for (const auto& [name, view] : views) {
     if (!view.status) {
@@ -150,13 +156,15 @@ std::string format_table(const std::map<std::string, VehicleView>& views) {
     } else {
       std::snprintf(batt, sizeof batt, "-");
     }
-    std::snprintf(line, sizeof line, "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8.1f %8.1f %-12s %-14s %9.1f\n",
-                  name.c_str(), link_state_name(s.link_state).c_str(), authority_state_name(s.authority_state).c_str(),
-                  std::string(dds::str(s.driver_state)).c_str(), flight_status_name(s.flight_status).c_str(), batt,
-                  control_device_name(s.control_device).c_str(), mode_switch_name(s.mode_switch).c_str(),
-                  static_cast<double>(s.broadcast_rate_hz), static_cast<double>(s.setpoint_rate_hz),
-                  std::string(dds::str(s.estimator_state)).c_str(), std::string(dds::str(s.controller_state)).c_str(),
-                  static_cast<double>(s.uptime_ns) * 1e-9);
+    std::snprintf(
+        line, sizeof line,
+        "%-12s %-10s %-10s %-24s %-16s %6s %-8s %-4s %8.1f %8.1f %-12s %-14s %9.1f\n", name.c_str(),
+        link_state_name(s.link_state).c_str(), authority_state_name(s.authority_state).c_str(),
+        std::string(dds::str(s.driver_state)).c_str(), flight_status_name(s.flight_status).c_str(),
+        batt, control_device_name(s.control_device).c_str(),
+        mode_switch_name(s.mode_switch).c_str(), static_cast<double>(s.broadcast_rate_hz),
+        static_cast<double>(s.setpoint_rate_hz), std::string(dds::str(s.estimator_state)).c_str(),
+        std::string(dds::str(s.controller_state)).c_str(), static_cast<double>(s.uptime_ns) * 1e-9);
     out += line;
     if (view.link) {
       const msgs::LinkHealth& l = **view.link;
@@ -166,14 +174,18 @@ std::string format_table(const std::map<std::string, VehicleView>& views) {
       } else {
         std::snprintf(age, sizeof age, "never");
       }
-      std::snprintf(line, sizeof line,
-                    "  link %s: frames ok %llu, sent %llu, crc16 err %llu, crc32 err %llu, discarded %llu B, "
-                    "gaps %llu, retx %llu, ack timeouts %llu, last frame %s\n",
-                    std::string(dds::str(l.port)).c_str(), static_cast<unsigned long long>(l.frames_ok),
-                    static_cast<unsigned long long>(l.frames_sent), static_cast<unsigned long long>(l.crc16_errors),
-                    static_cast<unsigned long long>(l.crc32_errors), static_cast<unsigned long long>(l.bytes_discarded),
-                    static_cast<unsigned long long>(l.sequence_gaps), static_cast<unsigned long long>(l.retransmissions),
-                    static_cast<unsigned long long>(l.ack_timeouts), age);
+      std::snprintf(
+          line, sizeof line,
+          "  link %s: frames ok %llu, sent %llu, crc16 err %llu, crc32 err %llu, discarded %llu B, "
+          "gaps %llu, retx %llu, ack timeouts %llu, last frame %s\n",
+          std::string(dds::str(l.port)).c_str(), static_cast<unsigned long long>(l.frames_ok),
+          static_cast<unsigned long long>(l.frames_sent),
+          static_cast<unsigned long long>(l.crc16_errors),
+          static_cast<unsigned long long>(l.crc32_errors),
+          static_cast<unsigned long long>(l.bytes_discarded),
+          static_cast<unsigned long long>(l.sequence_gaps),
+          static_cast<unsigned long long>(l.retransmissions),
+          static_cast<unsigned long long>(l.ack_timeouts), age);
       out += line;
     }
     if (!dds::str(s.last_error).empty()) {

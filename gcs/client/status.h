@@ -4,8 +4,9 @@
 // Finding every vehicle without wildcards: a PublicationWatcher (DDS builtin topic DCPSPublication)
 // lists every writer on the domain; each topic named "rt/<vehicle>/kestrel/status" of type
 // kestrel_msgs::msg::dds_::VehicleStatus_ is a vehicle, and the monitor then opens readers of that
-// vehicle's status and link topics. Both are latched (transient local), so the latest sample arrives
-// as soon as the reader matches. With a vehicle name given, it subscribes to that vehicle directly.
+// vehicle's status and link topics. Both are latched (transient local), so the latest sample
+// arrives as soon as the reader matches. With a vehicle name given, it subscribes to that vehicle
+// directly.
 #pragma once
 
 #include <cstdint>

@@ -41,7 +41,8 @@ constexpr std::int64_t kWaitNs = 5'000'000'000;  // generous bound for discovery
 TEST(TopicNames, ComposesVehicleNamespace) {
   EXPECT_EQ(dds::topic_name("m100", "odometry"), "rt/m100/odometry");
   EXPECT_EQ(dds::topic_name("m100", msgs::topics::kStatus), "rt/m100/kestrel/status");
-  EXPECT_EQ(dds::topic_name("uav_2", "camera/image/compressed"), "rt/uav_2/camera/image/compressed");
+  EXPECT_EQ(dds::topic_name("uav_2", "camera/image/compressed"),
+            "rt/uav_2/camera/image/compressed");
 }
 
 TEST(TopicNames, RejectsInvalidNamesWithReason) {
@@ -67,7 +68,8 @@ TEST(TopicNames, RejectsInvalidNamesWithReason) {
       dds::topic_name(c.vehicle, c.suffix);
       ADD_FAILURE() << "accepted '" << c.vehicle << "', '" << c.suffix << "'";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what() << " (expected: " << c.expect << ")";
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos)
+          << e.what() << " (expected: " << c.expect << ")";
     }
   }
 }
@@ -91,13 +93,15 @@ std::vector<std::pair<std::string, const dds_topic_descriptor_t*>> type_list() {
 }
 
 const auto kAllTypes =
-    type_list<msgs::Time, msgs::Duration, msgs::Header, msgs::String, msgs::Vector3, msgs::Point, msgs::Quaternion,
-              msgs::Pose, msgs::PoseStamped, msgs::PointStamped, msgs::Vector3Stamped, msgs::Twist, msgs::TwistStamped,
-              msgs::Accel, msgs::PoseWithCovariance, msgs::PoseWithCovarianceStamped, msgs::TwistWithCovariance,
-              msgs::Wrench, msgs::WrenchStamped, msgs::Transform, msgs::TransformStamped, msgs::Odometry, msgs::Path,
-              msgs::Imu, msgs::BatteryState, msgs::Image, msgs::CompressedImage, msgs::RegionOfInterest,
-              msgs::CameraInfo, msgs::KeyValue, msgs::DiagnosticStatus, msgs::DiagnosticArray, msgs::VehicleStatus,
-              msgs::LinkHealth, msgs::AutopilotState, msgs::Command, msgs::CommandAck>();
+    type_list<msgs::Time, msgs::Duration, msgs::Header, msgs::String, msgs::Vector3, msgs::Point,
+              msgs::Quaternion, msgs::Pose, msgs::PoseStamped, msgs::PointStamped,
+              msgs::Vector3Stamped, msgs::Twist, msgs::TwistStamped, msgs::Accel,
+              msgs::PoseWithCovariance, msgs::PoseWithCovarianceStamped, msgs::TwistWithCovariance,
+              msgs::Wrench, msgs::WrenchStamped, msgs::Transform, msgs::TransformStamped,
+              msgs::Odometry, msgs::Path, msgs::Imu, msgs::BatteryState, msgs::Image,
+              msgs::CompressedImage, msgs::RegionOfInterest, msgs::CameraInfo, msgs::KeyValue,
+              msgs::DiagnosticStatus, msgs::DiagnosticArray, msgs::VehicleStatus, msgs::LinkHealth,
+              msgs::AutopilotState, msgs::Command, msgs::CommandAck>();
 
 TEST(TypeNames, FollowRmwCycloneddsRule) {
   EXPECT_EQ(msgs::ros_to_dds_type("nav_msgs/msg/Odometry"), "nav_msgs::msg::dds_::Odometry_");
@@ -118,16 +122,19 @@ TEST(TopicTable, EveryTopicHasAKnownTypeAndDefinition) {
     EXPECT_EQ(msgs::find_topic(t.suffix), &t);
   }
   EXPECT_EQ(msgs::find_topic("nope"), nullptr);
-  EXPECT_EQ(msgs::find_topic(msgs::topics::kCommand)->dds_type, "kestrel_msgs::msg::dds_::Command_");
+  EXPECT_EQ(msgs::find_topic(msgs::topics::kCommand)->dds_type,
+            "kestrel_msgs::msg::dds_::Command_");
 }
 
 TEST(Ros2MsgDefinitions, ConcatenatedFormAndErrors) {
   const std::string odom = msgs::ros2_msg_definition("nav_msgs/msg/Odometry");
   EXPECT_EQ(odom.rfind("std_msgs/Header header\nstring child_frame_id\n", 0), 0u);
   const std::string sep = std::string(80, '=') + "\nMSG: ";
-  for (const char* dep : {"std_msgs/Header\n", "builtin_interfaces/Time\n", "geometry_msgs/PoseWithCovariance\n",
-                          "geometry_msgs/Pose\n", "geometry_msgs/Point\n", "geometry_msgs/Quaternion\n",
-                          "geometry_msgs/TwistWithCovariance\n", "geometry_msgs/Twist\n", "geometry_msgs/Vector3\n"}) {
+  for (const char* dep :
+       {"std_msgs/Header\n", "builtin_interfaces/Time\n", "geometry_msgs/PoseWithCovariance\n",
+        "geometry_msgs/Pose\n", "geometry_msgs/Point\n", "geometry_msgs/Quaternion\n",
+        "geometry_msgs/TwistWithCovariance\n", "geometry_msgs/Twist\n",
+        "geometry_msgs/Vector3\n"}) {
     const std::size_t at = odom.find(sep + dep);
     EXPECT_NE(at, std::string::npos) << dep;
     EXPECT_EQ(odom.find(sep + dep, at + 1), std::string::npos) << dep << " appears twice";
@@ -158,7 +165,8 @@ class MsgWalker {
         continue;
       }
       if (first) current = "";
-      if (line.empty() || line[0] == '#' || line.find('=') != std::string::npos) continue;  // constants
+      if (line.empty() || line[0] == '#' || line.find('=') != std::string::npos)
+        continue;  // constants
       std::istringstream fields(line);
       std::string type, name;
       fields >> type >> name;
@@ -181,7 +189,8 @@ class MsgWalker {
   };
   void align(std::size_t n) { pos_ = (pos_ + n - 1) / n * n; }
   void need(std::size_t n) {
-    if (pos_ + n > body_->size()) throw std::runtime_error("CDR body too short at " + std::to_string(pos_));
+    if (pos_ + n > body_->size())
+      throw std::runtime_error("CDR body too short at " + std::to_string(pos_));
   }
   template <class V>
   V read() {
@@ -194,12 +203,14 @@ class MsgWalker {
   }
   void walk_leaf(const std::string& path, const std::string& type, const std::string& pkg) {
     static const std::map<std::string, int> kSizes = {
-        {"bool", 1}, {"byte", 1}, {"uint8", 1}, {"int8", 1}, {"char", 1}, {"uint16", 2}, {"int16", 2},
-        {"uint32", 4}, {"int32", 4}, {"float32", 4}, {"uint64", 8}, {"int64", 8}, {"float64", 8}};
+        {"bool", 1},   {"byte", 1},  {"uint8", 1},  {"int8", 1},  {"char", 1},
+        {"uint16", 2}, {"int16", 2}, {"uint32", 4}, {"int32", 4}, {"float32", 4},
+        {"uint64", 8}, {"int64", 8}, {"float64", 8}};
     if (type == "string") {
       const auto n = read<std::uint32_t>();
       need(n);
-      strings[path] = std::string(reinterpret_cast<const char*>(body_->data() + pos_), n > 0 ? n - 1 : 0);
+      strings[path] =
+          std::string(reinterpret_cast<const char*>(body_->data() + pos_), n > 0 ? n - 1 : 0);
       pos_ += n;
       return;
     }
@@ -209,15 +220,24 @@ class MsgWalker {
       return;
     }
     double v = 0;
-    if (type == "float64") v = read<double>();
-    else if (type == "float32") v = read<float>();
-    else if (type == "int64") v = static_cast<double>(read<std::int64_t>());
-    else if (type == "uint64") v = static_cast<double>(read<std::uint64_t>());
-    else if (type == "int32") v = read<std::int32_t>();
-    else if (type == "uint32") v = read<std::uint32_t>();
-    else if (type == "int16") v = read<std::int16_t>();
-    else if (type == "uint16") v = read<std::uint16_t>();
-    else v = read<std::uint8_t>();
+    if (type == "float64")
+      v = read<double>();
+    else if (type == "float32")
+      v = read<float>();
+    else if (type == "int64")
+      v = static_cast<double>(read<std::int64_t>());
+    else if (type == "uint64")
+      v = static_cast<double>(read<std::uint64_t>());
+    else if (type == "int32")
+      v = read<std::int32_t>();
+    else if (type == "uint32")
+      v = read<std::uint32_t>();
+    else if (type == "int16")
+      v = read<std::int16_t>();
+    else if (type == "uint16")
+      v = read<std::uint16_t>();
+    else
+      v = read<std::uint8_t>();
     if (!numbers.count(path)) numbers[path] = v;
   }
   void walk_type(const std::string& prefix, const std::string& type) {
@@ -233,9 +253,11 @@ class MsgWalker {
       }
       const std::string elem = f.type.substr(0, br);
       const std::string count = f.type.substr(br + 1, f.type.size() - br - 2);
-      const std::uint32_t n = count.empty() ? read<std::uint32_t>() : static_cast<std::uint32_t>(std::stoul(count));
+      const std::uint32_t n =
+          count.empty() ? read<std::uint32_t>() : static_cast<std::uint32_t>(std::stoul(count));
       if (count.empty()) numbers[path + ".size"] = n;
-      for (std::uint32_t i = 0; i < n; ++i) walk_leaf(path + "[" + std::to_string(i) + "]", elem, pkg);
+      for (std::uint32_t i = 0; i < n; ++i)
+        walk_leaf(path + "[" + std::to_string(i) + "]", elem, pkg);
     }
   }
   std::map<std::string, std::vector<Field>> defs_;
@@ -243,7 +265,8 @@ class MsgWalker {
   std::size_t pos_ = 0;
 };
 
-std::size_t walk_bytes(const std::string& ros_type, const std::vector<std::uint8_t>& cdr, MsgWalker& w) {
+std::size_t walk_bytes(const std::string& ros_type, const std::vector<std::uint8_t>& cdr,
+                       MsgWalker& w) {
   std::vector<std::uint8_t> body(cdr.begin() + 4, cdr.end());
   return w.walk(body, ros_type.substr(0, ros_type.find('/'))) + 4;
 }
@@ -272,7 +295,8 @@ TEST(Ros2MsgDefinitions, AgreeWithIdlOnFilledSamples) {
   dds::set_string(values[2].value, "7");
   const auto cdr = dds::serialize(*diag);
   MsgWalker w(msgs::ros2_msg_definition("diagnostic_msgs/msg/DiagnosticArray"));
-  EXPECT_EQ((walk_bytes("diagnostic_msgs/msg/DiagnosticArray", cdr, w) + 3) / 4, (cdr.size() + 3) / 4);
+  EXPECT_EQ((walk_bytes("diagnostic_msgs/msg/DiagnosticArray", cdr, w) + 3) / 4,
+            (cdr.size() + 3) / 4);
   EXPECT_EQ(w.strings["header.frame_id"], "base");
   EXPECT_EQ(w.numbers["status.size"], 2);
   EXPECT_EQ(w.numbers["status[1].level"], 2);
@@ -289,7 +313,8 @@ TEST(Ros2MsgDefinitions, AgreeWithIdlOnFilledSamples) {
   st->control_device = 2;
   const auto cdr2 = dds::serialize(*st);
   MsgWalker w2(msgs::ros2_msg_definition("kestrel_msgs/msg/AutopilotState"));
-  EXPECT_EQ((walk_bytes("kestrel_msgs/msg/AutopilotState", cdr2, w2) + 3) / 4, (cdr2.size() + 3) / 4);
+  EXPECT_EQ((walk_bytes("kestrel_msgs/msg/AutopilotState", cdr2, w2) + 3) / 4,
+            (cdr2.size() + 3) / 4);
   EXPECT_EQ(w2.numbers["broadcast_seq"], 513);
   EXPECT_EQ(w2.numbers["q_ned_frd.w"], 0.5);
   EXPECT_EQ(w2.numbers["height_m"], 1.25);
@@ -386,7 +411,8 @@ TEST(Participant, SetsLoopbackConfigOnlyWhenUnset) {
 }
 
 TEST(Qos, PresetsPinXcdr1) {
-  for (auto p : {msgs::QosProfile::kDefault, msgs::QosProfile::kSensorData, msgs::QosProfile::kLatched}) {
+  for (auto p :
+       {msgs::QosProfile::kDefault, msgs::QosProfile::kSensorData, msgs::QosProfile::kLatched}) {
     const dds::Qos q = dds::make_qos(p);
     uint32_t n = 0;
     dds_data_representation_id_t* ids = nullptr;
@@ -397,14 +423,18 @@ TEST(Qos, PresetsPinXcdr1) {
     dds_reliability_kind_t rel;
     dds_duration_t blocking;
     ASSERT_TRUE(dds_qget_reliability(q.get(), &rel, &blocking));
-    EXPECT_EQ(rel, p == msgs::QosProfile::kSensorData ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE);
+    EXPECT_EQ(rel, p == msgs::QosProfile::kSensorData ? DDS_RELIABILITY_BEST_EFFORT
+                                                      : DDS_RELIABILITY_RELIABLE);
     dds_history_kind_t hist;
     int32_t depth = 0;
     ASSERT_TRUE(dds_qget_history(q.get(), &hist, &depth));
-    EXPECT_EQ(depth, p == msgs::QosProfile::kDefault ? 10 : p == msgs::QosProfile::kSensorData ? 5 : 1);
+    EXPECT_EQ(depth, p == msgs::QosProfile::kDefault      ? 10
+                     : p == msgs::QosProfile::kSensorData ? 5
+                                                          : 1);
     dds_durability_kind_t dur;
     ASSERT_TRUE(dds_qget_durability(q.get(), &dur));
-    EXPECT_EQ(dur, p == msgs::QosProfile::kLatched ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+    EXPECT_EQ(dur, p == msgs::QosProfile::kLatched ? DDS_DURABILITY_TRANSIENT_LOCAL
+                                                   : DDS_DURABILITY_VOLATILE);
   }
 }
 
@@ -414,7 +444,9 @@ TEST(Errors, ClearMessageFromCyclone) {
     ADD_FAILURE();
   } catch (const dds::Error& e) {
     EXPECT_EQ(e.code(), DDS_RETCODE_BAD_PARAMETER);
-    EXPECT_NE(std::string(e.what()).find("dds_write on rt/m100/x: Bad Parameter"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("dds_write on rt/m100/x: Bad Parameter"),
+              std::string::npos)
+        << e.what();
   }
   dds::Participant p;
   // Cyclone refuses the name; the error names the call, the topic and the type.
@@ -422,7 +454,8 @@ TEST(Errors, ClearMessageFromCyclone) {
     dds::Writer<msgs::String> w(p, "rt/bad*name");
     ADD_FAILURE();
   } catch (const dds::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("dds_create_topic 'rt/bad*name' (type std_msgs::msg::dds_::String_)"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "dds_create_topic 'rt/bad*name' (type std_msgs::msg::dds_::String_)"),
               std::string::npos)
         << e.what();
   }
@@ -493,7 +526,8 @@ TEST_F(PubSub, Sensors) {
   dds::Sample<msgs::Imu> imu;
   imu->linear_acceleration.z = 9.81;
   imu->orientation_covariance[0] = -1;
-  EXPECT_EQ(round_trip("autopilot/imu", *imu, msgs::QosProfile::kSensorData)->linear_acceleration.z, 9.81);
+  EXPECT_EQ(round_trip("autopilot/imu", *imu, msgs::QosProfile::kSensorData)->linear_acceleration.z,
+            9.81);
 
   dds::Sample<msgs::BatteryState> bat;
   bat->percentage = 0.87f;
@@ -567,7 +601,8 @@ TEST_F(PubSub, KestrelMessages) {
   a->presence = kestrel_msgs_msg_dds__AutopilotState_Constants_HAS_POSITION;
   a->height_m = 0.9f;
   a->latitude_rad = 0.8;
-  auto got_a = round_trip(std::string(msgs::topics::kAutopilotState), *a, msgs::QosProfile::kSensorData);
+  auto got_a =
+      round_trip(std::string(msgs::topics::kAutopilotState), *a, msgs::QosProfile::kSensorData);
   EXPECT_FLOAT_EQ(got_a->height_m, 0.9f);
   EXPECT_EQ(got_a->latitude_rad, 0.8);
 
@@ -629,10 +664,14 @@ TEST_F(PubSub, RawCdrHasXcdr1HeaderAndMatchesSerialize) {
 }
 
 TEST_F(PubSub, VehiclesAreKeptApart) {
-  dds::Writer<msgs::VehicleStatus> w1(pub_, dds::topic_name("alpha", msgs::topics::kStatus), msgs::QosProfile::kLatched);
-  dds::Writer<msgs::VehicleStatus> w2(pub_, dds::topic_name("bravo", msgs::topics::kStatus), msgs::QosProfile::kLatched);
-  dds::Reader<msgs::VehicleStatus> r1(sub_, dds::topic_name("alpha", msgs::topics::kStatus), msgs::QosProfile::kLatched);
-  dds::Reader<msgs::VehicleStatus> r2(sub_, dds::topic_name("bravo", msgs::topics::kStatus), msgs::QosProfile::kLatched);
+  dds::Writer<msgs::VehicleStatus> w1(pub_, dds::topic_name("alpha", msgs::topics::kStatus),
+                                      msgs::QosProfile::kLatched);
+  dds::Writer<msgs::VehicleStatus> w2(pub_, dds::topic_name("bravo", msgs::topics::kStatus),
+                                      msgs::QosProfile::kLatched);
+  dds::Reader<msgs::VehicleStatus> r1(sub_, dds::topic_name("alpha", msgs::topics::kStatus),
+                                      msgs::QosProfile::kLatched);
+  dds::Reader<msgs::VehicleStatus> r2(sub_, dds::topic_name("bravo", msgs::topics::kStatus),
+                                      msgs::QosProfile::kLatched);
   ASSERT_TRUE(w1.wait_for_readers(1, kWaitNs));
   ASSERT_TRUE(w2.wait_for_readers(1, kWaitNs));
   EXPECT_EQ(w1.matched_readers(), 1u);  // only its own vehicle's reader
@@ -664,16 +703,18 @@ TEST_F(PubSub, TakeEachAndTimeout) {
   }
   std::vector<std::uint64_t> ids;
   while (ids.size() < 5 && reader.wait_for_data(kWaitNs)) {
-    reader.take_each([&](const msgs::Command& cmd, const dds_sample_info_t&) { ids.push_back(cmd.request_id); });
+    reader.take_each(
+        [&](const msgs::Command& cmd, const dds_sample_info_t&) { ids.push_back(cmd.request_id); });
   }
   EXPECT_EQ(ids, (std::vector<std::uint64_t>{1, 2, 3, 4, 5}));
 }
 
 TEST_F(PubSub, DiscoveryListsVehicles) {
   dds::PublicationWatcher watcher(sub_);
-  auto w1 = std::make_unique<dds::Writer<msgs::VehicleStatus>>(pub_, dds::topic_name("disc_a", msgs::topics::kStatus),
-                                                               msgs::QosProfile::kLatched);
-  dds::Writer<msgs::VehicleStatus> w2(pub_, dds::topic_name("disc_b", msgs::topics::kStatus), msgs::QosProfile::kLatched);
+  auto w1 = std::make_unique<dds::Writer<msgs::VehicleStatus>>(
+      pub_, dds::topic_name("disc_a", msgs::topics::kStatus), msgs::QosProfile::kLatched);
+  dds::Writer<msgs::VehicleStatus> w2(pub_, dds::topic_name("disc_b", msgs::topics::kStatus),
+                                      msgs::QosProfile::kLatched);
   std::set<std::string> seen;
   for (int i = 0; i < 100 && !(seen.count("disc_a") && seen.count("disc_b")); ++i) {
     watcher.poll(50'000'000);
@@ -716,14 +757,16 @@ class Child {
 
 // Beside this test program (build/tests/).
 std::string test_vehicle_path() {
-  return (std::filesystem::read_symlink("/proc/self/exe").parent_path() / "kestrel_test_vehicle").string();
+  return (std::filesystem::read_symlink("/proc/self/exe").parent_path() / "kestrel_test_vehicle")
+      .string();
 }
 
 TEST(CrossProcess, StatusAndCommandAck) {
   Child vehicle({test_vehicle_path(), "--vehicle", "xproc", "--duration", "60"});
   ASSERT_TRUE(vehicle.ok());
   dds::Participant p;
-  dds::Reader<msgs::VehicleStatus> status(p, dds::topic_name("xproc", msgs::topics::kStatus), msgs::QosProfile::kLatched);
+  dds::Reader<msgs::VehicleStatus> status(p, dds::topic_name("xproc", msgs::topics::kStatus),
+                                          msgs::QosProfile::kLatched);
   dds::Reader<msgs::CommandAck> acks(p, dds::topic_name("xproc", msgs::topics::kCommandAck));
   dds::Writer<msgs::Command> commands(p, dds::topic_name("xproc", msgs::topics::kCommand));
   auto s = status.take(kWaitNs);

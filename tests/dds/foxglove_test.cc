@@ -68,11 +68,12 @@ std::vector<std::pair<std::string, const dds_topic_descriptor_t*>> type_list() {
 }
 
 std::vector<std::pair<std::string, const dds_topic_descriptor_t*>> all_types() {
-  return type_list<msgs::Time, msgs::Duration, msgs::Header, msgs::String, msgs::Vector3, msgs::Point,
-                   msgs::Quaternion, msgs::Pose, msgs::PoseStamped, msgs::PointStamped, msgs::Vector3Stamped,
-                   msgs::Twist, msgs::TwistStamped, msgs::Accel, msgs::PoseWithCovariance,
-                   msgs::PoseWithCovarianceStamped, msgs::TwistWithCovariance, msgs::Wrench, msgs::WrenchStamped,
-                   msgs::Transform, msgs::TransformStamped, msgs::Odometry, msgs::Path, msgs::Imu,
+  return type_list<msgs::Time, msgs::Duration, msgs::Header, msgs::String, msgs::Vector3,
+                   msgs::Point, msgs::Quaternion, msgs::Pose, msgs::PoseStamped, msgs::PointStamped,
+                   msgs::Vector3Stamped, msgs::Twist, msgs::TwistStamped, msgs::Accel,
+                   msgs::PoseWithCovariance, msgs::PoseWithCovarianceStamped,
+                   msgs::TwistWithCovariance, msgs::Wrench, msgs::WrenchStamped, msgs::Transform,
+                   msgs::TransformStamped, msgs::Odometry, msgs::Path, msgs::Imu,
                    msgs::BatteryState, msgs::Image, msgs::CompressedImage, msgs::RegionOfInterest,
                    msgs::CameraInfo, msgs::KeyValue, msgs::DiagnosticStatus, msgs::DiagnosticArray,
                    msgs::VehicleStatus, msgs::LinkHealth, msgs::AutopilotState, msgs::Command,
@@ -92,7 +93,8 @@ class Foxglove : public ::testing::Test {
       fs::copy_file(src / f, work_ / f, fs::copy_options::overwrite_existing);
     }
     const fs::path stamp = work_ / "node_modules" / ".kestrel-package-lock.json";
-    if (!(fs::exists(work_ / "node_modules" / "@foxglove" / "rosmsg2-serialization" / "package.json") &&
+    if (!(fs::exists(work_ / "node_modules" / "@foxglove" / "rosmsg2-serialization" /
+                     "package.json") &&
           fs::exists(stamp) && slurp(stamp) == slurp(work_ / "package-lock.json"))) {
       const Result r = sh("cd " + quoted(work_) + " && npm ci --no-audit --no-fund");
       if (r.code != 0) GTEST_SKIP() << "npm ci failed in " << work_ << ":\n" << r.output;
@@ -101,10 +103,12 @@ class Foxglove : public ::testing::Test {
   }
 
   // Decodes each (type, bytes) with Foxglove's reader; returns the messages by type.
-  std::map<std::string, json> decode(const std::vector<std::pair<std::string, std::vector<std::uint8_t>>>& samples) {
+  std::map<std::string, json> decode(
+      const std::vector<std::pair<std::string, std::vector<std::uint8_t>>>& samples) {
     json input = json::array();
     for (const auto& [type, cdr] : samples) {
-      input.push_back({{"type", type}, {"definition", msgs::ros2_msg_definition(type)}, {"cdr_hex", hex(cdr)}});
+      input.push_back(
+          {{"type", type}, {"definition", msgs::ros2_msg_definition(type)}, {"cdr_hex", hex(cdr)}});
     }
     const fs::path in = work_ / "input.json";
     std::ofstream(in) << input.dump();

@@ -5,14 +5,14 @@
 // descends (4, then 1), hold is done at once in the air. It is not the daemon: no N1, no pty.
 //
 // Usage: kestrel_test_vehicle [--vehicle NAME] [--duration S] [--no-authority] [--ignore-commands]
-#include <csignal>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
-#include <chrono>
 
 #include "common/dds/names.h"
 #include "common/dds/participant.h"
@@ -31,13 +31,14 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
 constexpr double kClimbRateMps = 1.0;
 constexpr double kDefaultTakeoffHeightM = 1.2;
-constexpr double kTickS = 0.02;   // 50 Hz
+constexpr double kTickS = 0.02;        // 50 Hz
 constexpr int kStatusEveryTicks = 10;  // 5 Hz
 
 }  // namespace
@@ -67,16 +68,19 @@ int main(int argc, char** argv) {
 
   try {
     dds::Participant participant;
-    dds::Writer<msgs::VehicleStatus> status_w(participant, dds::topic_name(vehicle, msgs::topics::kStatus),
-                                              msgs::QosProfile::kLatched);
+    dds::Writer<msgs::VehicleStatus> status_w(
+        participant, dds::topic_name(vehicle, msgs::topics::kStatus), msgs::QosProfile::kLatched);
     dds::Writer<msgs::LinkHealth> link_w(participant, dds::topic_name(vehicle, msgs::topics::kLink),
                                          msgs::QosProfile::kLatched);
-    dds::Writer<msgs::AutopilotState> state_w(participant, dds::topic_name(vehicle, msgs::topics::kAutopilotState),
-                                              msgs::QosProfile::kSensorData);
-    dds::Writer<msgs::CommandAck> ack_w(participant, dds::topic_name(vehicle, msgs::topics::kCommandAck));
+    dds::Writer<msgs::AutopilotState> state_w(
+        participant, dds::topic_name(vehicle, msgs::topics::kAutopilotState),
+        msgs::QosProfile::kSensorData);
+    dds::Writer<msgs::CommandAck> ack_w(participant,
+                                        dds::topic_name(vehicle, msgs::topics::kCommandAck));
     dds::Reader<msgs::Command> cmd_r(participant, dds::topic_name(vehicle, msgs::topics::kCommand));
 
-    std::uint8_t flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY;
+    std::uint8_t flight_status =
+        kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY;
     double height_m = 0.0;
     double target_m = 0.0;
     struct Pending {
@@ -88,8 +92,8 @@ int main(int argc, char** argv) {
     std::uint64_t frames = 0;
     const std::int64_t start_ns = wall_ns();
 
-    auto send_ack = [&](std::uint64_t id, const std::string& source, std::uint8_t kind, std::uint8_t state,
-                        const std::string& reason) {
+    auto send_ack = [&](std::uint64_t id, const std::string& source, std::uint8_t kind,
+                        std::uint8_t state, const std::string& reason) {
       dds::Sample<msgs::CommandAck> ack;
       ack->header.stamp = dds::to_ros_time(wall_ns());
       ack->request_id = id;
@@ -109,29 +113,37 @@ int main(int argc, char** argv) {
         const std::uint8_t kind = (*cmd)->kind;
         using namespace std::string_literals;
         if (kind == kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF) {
-          if (flight_status != kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY) {
-            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED, "not on the ground");
+          if (flight_status !=
+              kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY) {
+            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED,
+                     "not on the ground");
             continue;
           }
-          target_m = std::isnan((*cmd)->target_height_m) ? kDefaultTakeoffHeightM : (*cmd)->target_height_m;
+          target_m = std::isnan((*cmd)->target_height_m) ? kDefaultTakeoffHeightM
+                                                         : (*cmd)->target_height_m;
           flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_TAKING_OFF;
         } else if (kind == kestrel_msgs_msg_dds__Command_Constants_KIND_LAND) {
           if (flight_status != kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR) {
-            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED, "not in the air");
+            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED,
+                     "not in the air");
             continue;
           }
           flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_LANDING;
         } else if (kind == kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD) {
           if (flight_status != kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR) {
-            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED, "not in the air");
+            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED,
+                     "not in the air");
           } else {
-            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_ACCEPTED, "");
-            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE, "holding");
+            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_ACCEPTED,
+                     "");
+            send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE,
+                     "holding");
           }
           continue;
         } else {
           send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_REJECTED,
-                   "test vehicle: unsupported command '"s + std::string(dds::str((*cmd)->kind_name)) + "'");
+                   "test vehicle: unsupported command '"s +
+                       std::string(dds::str((*cmd)->kind_name)) + "'");
           continue;
         }
         send_ack(id, source, kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_ACCEPTED, "");
@@ -141,17 +153,22 @@ int main(int argc, char** argv) {
       // Motion.
       if (flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_TAKING_OFF) {
         height_m = std::min(target_m, height_m + kClimbRateMps * kTickS);
-        if (height_m >= target_m) flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR;
-      } else if (flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_LANDING) {
+        if (height_m >= target_m)
+          flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR;
+      } else if (flight_status ==
+                 kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_LANDING) {
         height_m = std::max(0.0, height_m - kClimbRateMps * kTickS);
-        if (height_m <= 0.0) flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY;
+        if (height_m <= 0.0)
+          flight_status = kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY;
       }
       if (pending.active &&
           ((pending.kind == kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF &&
             flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_IN_AIR) ||
            (pending.kind == kestrel_msgs_msg_dds__Command_Constants_KIND_LAND &&
-            flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY))) {
-        send_ack(pending.id, pending.source, pending.kind, kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE, "");
+            flight_status ==
+                kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY))) {
+        send_ack(pending.id, pending.source, pending.kind,
+                 kestrel_msgs_msg_dds__CommandAck_Constants_STATE_DONE, "");
         pending.active = false;
       }
 
@@ -167,8 +184,9 @@ int main(int argc, char** argv) {
       st->height_m = static_cast<float>(height_m);
       st->flight_status = flight_status;
       st->battery_pct = 87;
-      st->control_device = authority ? kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_ONBOARD
-                                     : kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_REMOTE;
+      st->control_device =
+          authority ? kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_ONBOARD
+                    : kestrel_msgs_msg_dds__VehicleStatus_Constants_CONTROL_DEVICE_REMOTE;
       st->rc_mode = 8000;
       state_w.write(*st);
 
@@ -177,8 +195,9 @@ int main(int argc, char** argv) {
         s->header.stamp = dds::to_ros_time(now_ns);
         dds::set_string(s->vehicle, vehicle);
         s->link_state = kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_UP;
-        s->authority_state = authority ? kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED
-                                       : kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_REFUSED;
+        s->authority_state = authority
+                                 ? kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED
+                                 : kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_REFUSED;
         dds::set_string(s->driver_state, authority ? "in_control" : "authority_refused");
         s->flight_status = flight_status;
         s->battery_pct = 87.0f;

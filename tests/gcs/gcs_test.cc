@@ -1,7 +1,7 @@
 // Tests of `kestrel` (the real program, run as a child process) and of kestrel_gcs_client, against
 // kestrel_test_vehicle processes over real DDS on loopback.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -61,8 +61,9 @@ class Proc {
  public:
   explicit Proc(std::vector<std::string> args) {
     static int counter = 0;
-    const fs::path base = fs::temp_directory_path() / ("kestrel_gcs_test_" + std::to_string(getpid()) + "_" +
-                                                      std::to_string(counter++));
+    const fs::path base =
+        fs::temp_directory_path() /
+        ("kestrel_gcs_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
     out_ = base.string() + ".out";
     err_ = base.string() + ".err";
     std::vector<char*> argv;
@@ -70,8 +71,10 @@ class Proc {
     argv.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
+    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
     if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
@@ -89,7 +92,8 @@ class Proc {
   // Waits for exit (up to timeout_s, then SIGKILL) and returns the output.
   Output wait(double timeout_s = 60) {
     Output o;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     int status = 0;
     while (waitpid(pid_, &status, WNOHANG) == 0) {
       if (std::chrono::steady_clock::now() > deadline) {
@@ -107,7 +111,8 @@ class Proc {
   }
   // Waits until stdout contains `text`; false after timeout_s.
   bool wait_for_output(const std::string& text, double timeout_s) const {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < deadline) {
       if (out().find(text) != std::string::npos) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -200,10 +205,11 @@ TEST(Cli, NoVehicleIsTimeout) {
 // ------------------------------------------------------------------ status over real DDS
 
 void expect_status_shape(const nlohmann::json& j, const std::string& vehicle) {
-  for (const char* key : {"vehicle", "stamp_ns", "link_state", "authority", "driver_state", "flight_status",
-                          "flight_status_code", "battery_pct", "control_device", "control_mode", "mode_switch",
-                          "broadcast_rate_hz", "setpoint_rate_hz", "estimator_state", "controller_state",
-                          "firmware_version", "last_error", "uptime_s", "link"}) {
+  for (const char* key :
+       {"vehicle", "stamp_ns", "link_state", "authority", "driver_state", "flight_status",
+        "flight_status_code", "battery_pct", "control_device", "control_mode", "mode_switch",
+        "broadcast_rate_hz", "setpoint_rate_hz", "estimator_state", "controller_state",
+        "firmware_version", "last_error", "uptime_s", "link"}) {
     EXPECT_TRUE(j.contains(key)) << key << " in " << j.dump();
   }
   EXPECT_EQ(j["vehicle"], vehicle);
@@ -218,9 +224,9 @@ void expect_status_shape(const nlohmann::json& j, const std::string& vehicle) {
   EXPECT_EQ(j["controller_state"], "autopilot_task");
   EXPECT_GE(j["uptime_s"].get<double>(), 0.0);
   ASSERT_TRUE(j["link"].is_object()) << j.dump();
-  for (const char* key : {"port", "broadcast_rate_hz", "setpoint_rate_hz", "frames_ok", "frames_sent", "crc16_errors",
-                          "crc32_errors", "bytes_discarded", "sequence_gaps", "retransmissions", "ack_timeouts",
-                          "last_frame_age_s"}) {
+  for (const char* key : {"port", "broadcast_rate_hz", "setpoint_rate_hz", "frames_ok",
+                          "frames_sent", "crc16_errors", "crc32_errors", "bytes_discarded",
+                          "sequence_gaps", "retransmissions", "ack_timeouts", "last_frame_age_s"}) {
     EXPECT_TRUE(j["link"].contains(key)) << key;
   }
   EXPECT_GT(j["link"]["frames_ok"].get<std::uint64_t>(), 0u);
@@ -242,7 +248,8 @@ TEST(Status, EveryVehicleOnTheDomain) {
   Vehicle b("gcs_bravo", {"--no-authority"});
   // Discovery runs while the vehicles start; ask until both are listed (bounded).
   std::map<std::string, nlohmann::json> seen;
-  for (int attempt = 0; attempt < 5 && !(seen.count("gcs_alpha") && seen.count("gcs_bravo")); ++attempt) {
+  for (int attempt = 0; attempt < 5 && !(seen.count("gcs_alpha") && seen.count("gcs_bravo"));
+       ++attempt) {
     const Output o = run({"status", "--timeout", "10", "--json"});
     ASSERT_EQ(o.code, kExitOk) << o.err;
     for (const std::string& line : o.lines()) {
@@ -308,7 +315,8 @@ TEST(Commands, TakeoffHoldLandWithAcks) {
   EXPECT_EQ(j["reason"], "not in the air");
   EXPECT_GT(j["request_id"].get<std::uint64_t>(), 0u);
 
-  const Output up = run({"takeoff", "--vehicle", "gcs_cmd", "--height", "1.0", "--wait", "--timeout", "20", "--json"});
+  const Output up = run({"takeoff", "--vehicle", "gcs_cmd", "--height", "1.0", "--wait",
+                         "--timeout", "20", "--json"});
   ASSERT_EQ(up.code, kExitOk) << up.err;
   j = nlohmann::json::parse(up.out);
   EXPECT_EQ(j["outcome"], "done");
@@ -341,8 +349,10 @@ class FakeBin {
     dir_ = fs::temp_directory_path() / ("kestrel_fake_bin_" + std::to_string(getpid()));
     fs::create_directories(dir_);
     const fs::path src = fs::path(KESTREL_SOURCE_DIR) / "tests" / "gcs";
-    fs::copy_file(src / "fake_kestrel_sim.sh", dir_ / "kestrel-sim", fs::copy_options::overwrite_existing);
-    fs::copy_file(src / "fake_kestreld.sh", dir_ / "kestreld", fs::copy_options::overwrite_existing);
+    fs::copy_file(src / "fake_kestrel_sim.sh", dir_ / "kestrel-sim",
+                  fs::copy_options::overwrite_existing);
+    fs::copy_file(src / "fake_kestreld.sh", dir_ / "kestreld",
+                  fs::copy_options::overwrite_existing);
     ::setenv("FAKE_TEST_VEHICLE", test_vehicle_path().c_str(), 1);
   }
   ~FakeBin() {
@@ -359,7 +369,8 @@ class FakeBin {
 
 TEST(Sim, StartsBothAndStopsCleanlyOnSigint) {
   FakeBin bin;
-  Proc sim({kestrel_path(), "sim", "--bin-dir", bin.dir(), "--vehicle", "gcs_sim", "--seed", "7", "--json"});
+  Proc sim({kestrel_path(), "sim", "--bin-dir", bin.dir(), "--vehicle", "gcs_sim", "--seed", "7",
+            "--json"});
   ASSERT_TRUE(sim.wait_for_output("\"running\"", 20)) << sim.out();
   // The daemon stand-in is up: its status is visible.
   const Output st = run({"status", "--vehicle", "gcs_sim", "--timeout", "10", "--json"});
@@ -386,7 +397,8 @@ TEST(Sim, ReportsChildThatDies) {
 }
 
 TEST(Sim, MissingProgramsAreReported) {
-  const fs::path empty = fs::temp_directory_path() / ("kestrel_empty_bin_" + std::to_string(getpid()));
+  const fs::path empty =
+      fs::temp_directory_path() / ("kestrel_empty_bin_" + std::to_string(getpid()));
   fs::create_directories(empty);
   const Output o = run({"sim", "--bin-dir", empty.string(), "--json"}, 30);
   EXPECT_EQ(o.code, kExitChildFailed);
@@ -413,12 +425,14 @@ TEST(Demo, TakeoffHoldLandAgainstStandIns) {
 
 TEST(Demo, FailsWithReasonWithoutAuthority) {
   Vehicle v("gcs_noauth", {"--no-authority"});
-  const Output o = run({"demo", "--attach", "--vehicle", "gcs_noauth", "--ready-timeout", "2", "--json"}, 60);
+  const Output o =
+      run({"demo", "--attach", "--vehicle", "gcs_noauth", "--ready-timeout", "2", "--json"}, 60);
   EXPECT_EQ(o.code, kExitTimeout) << o.out << o.err;
   const auto j = nlohmann::json::parse(o.out);
   EXPECT_FALSE(j["ok"].get<bool>());
   EXPECT_EQ(j["failed_step"], "ready");
-  EXPECT_NE(j["failure"].get<std::string>().find("authority refused"), std::string::npos) << j.dump();
+  EXPECT_NE(j["failure"].get<std::string>().find("authority refused"), std::string::npos)
+      << j.dump();
 }
 
 }  // namespace
