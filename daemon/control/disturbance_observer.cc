@@ -1,13 +1,11 @@
 #include "daemon/control/disturbance_observer.h"
 
 #include <cmath>
-#include <sstream>
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include "daemon/control/thrust_direction.h"
-#include "daemon/control/yaml_fields.h"
 
 namespace kestrel::control {
 namespace {
@@ -25,74 +23,6 @@ void require(bool ok, const std::string& field, const std::string& what) {
 }
 bool positive(double v) { return std::isfinite(v) && v > 0.0; }
 bool nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
-
-DisturbanceObserverOptions read(const YAML::Node& root, const std::string& where) {
-  DisturbanceObserverOptions o;
-  detail::YamlFields f(root, where);
-  f.get("sample_period_s", &o.sample_period_s);
-  f.get("max_step_s", &o.max_step_s);
-  f.get("gravity_mps2", &o.gravity_mps2);
-  {
-    auto m = f.section("model");
-    m.get("drag_per_thrust_xy", &o.drag_per_thrust_xy);
-    auto roll = m.section("roll");
-    roll.get("natural_frequency_radps", &o.roll_natural_frequency_radps);
-    roll.get("damping", &o.roll_damping);
-    roll.get("gain", &o.roll_gain);
-    roll.finish();
-    auto pitch = m.section("pitch");
-    pitch.get("natural_frequency_radps", &o.pitch_natural_frequency_radps);
-    pitch.get("damping", &o.pitch_damping);
-    pitch.get("gain", &o.pitch_gain);
-    pitch.finish();
-    auto yaw = m.section("yaw_rate");
-    yaw.get("time_constant_s", &o.yaw_rate_time_constant_s);
-    yaw.get("gain", &o.yaw_rate_gain);
-    yaw.finish();
-    m.finish();
-  }
-  {
-    auto s = f.section("initial_variance");
-    s.get("position", &o.initial_variance_position);
-    s.get("velocity", &o.initial_variance_velocity);
-    s.get("attitude", &o.initial_variance_attitude);
-    s.get("angular_rate", &o.initial_variance_angular_rate);
-    s.get("force", &o.initial_variance_force);
-    s.get("moment", &o.initial_variance_moment);
-    s.finish();
-  }
-  {
-    auto s = f.section("process_noise");
-    s.get("position", &o.process_noise_position);
-    s.get("velocity", &o.process_noise_velocity);
-    s.get("attitude", &o.process_noise_attitude);
-    s.get("angular_rate", &o.process_noise_angular_rate);
-    s.get("force", &o.process_noise_force);
-    s.get("moment", &o.process_noise_moment);
-    s.finish();
-  }
-  {
-    auto s = f.section("measurement_noise");
-    s.get("position", &o.measurement_noise_position);
-    s.get("velocity", &o.measurement_noise_velocity);
-    s.get("attitude", &o.measurement_noise_attitude);
-    s.finish();
-  }
-  {
-    auto s = f.section("limits");
-    s.get("angular_rate_radps", &o.angular_rate_limit_radps);
-    s.get("force_mps2", &o.force_limit_mps2);
-    s.get("moment_radps2", &o.moment_limit_radps2);
-    s.finish();
-  }
-  f.finish();
-  try {
-    o.validate();
-  } catch (const OptionsError& e) {
-    throw OptionsError(where + ": " + e.what());
-  }
-  return o;
-}
 
 }  // namespace
 
@@ -143,51 +73,133 @@ void DisturbanceObserverOptions::validate() const {
           "limits.moment_radps2", "must be > 0");
 }
 
-std::string DisturbanceObserverOptions::to_yaml() const {
-  std::ostringstream out;
-  out.precision(10);
-  auto list = [&out](const auto& v) {
-    out << "[";
-    for (Eigen::Index i = 0; i < v.size(); ++i) out << (i ? ", " : "") << v[i];
-    out << "]";
-  };
-  out << "sample_period_s: " << sample_period_s << "\nmax_step_s: " << max_step_s
-      << "\ngravity_mps2: " << gravity_mps2 << "\nmodel:\n  drag_per_thrust_xy: ";
-  list(drag_per_thrust_xy);
-  out << "\n  roll: {natural_frequency_radps: " << roll_natural_frequency_radps
-      << ", damping: " << roll_damping << ", gain: " << roll_gain << "}"
-      << "\n  pitch: {natural_frequency_radps: " << pitch_natural_frequency_radps
-      << ", damping: " << pitch_damping << ", gain: " << pitch_gain << "}"
-      << "\n  yaw_rate: {time_constant_s: " << yaw_rate_time_constant_s
-      << ", gain: " << yaw_rate_gain << "}"
-      << "\ninitial_variance: {position: " << initial_variance_position
-      << ", velocity: " << initial_variance_velocity << ", attitude: " << initial_variance_attitude
-      << ", angular_rate: " << initial_variance_angular_rate
-      << ", force: " << initial_variance_force << ", moment: " << initial_variance_moment << "}"
-      << "\nprocess_noise: {position: " << process_noise_position
-      << ", velocity: " << process_noise_velocity << ", attitude: " << process_noise_attitude
-      << ", angular_rate: " << process_noise_angular_rate << ", force: " << process_noise_force
-      << ", moment: " << process_noise_moment << "}"
-      << "\nmeasurement_noise: {position: " << measurement_noise_position
-      << ", velocity: " << measurement_noise_velocity
-      << ", attitude: " << measurement_noise_attitude << "}"
-      << "\nlimits:\n  angular_rate_radps: ";
-  list(angular_rate_limit_radps);
-  out << "\n  force_mps2: ";
-  list(force_limit_mps2);
-  out << "\n  moment_radps2: ";
-  list(moment_limit_radps2);
-  out << "\n";
-  return out.str();
+DisturbanceObserverOptions DisturbanceObserverOptions::load(config::Reader r) {
+  using config::Range;
+  const Range positive = Range::greater_than(0.0);
+  const Range nonnegative = Range::at_least(0.0);
+  DisturbanceObserverOptions o;
+  o.sample_period_s = r.optional<double>("sample_period_s", o.sample_period_s, positive);
+  o.max_step_s = r.optional<double>("max_step_s", o.max_step_s, positive);
+  o.gravity_mps2 = r.optional<double>("gravity_mps2", o.gravity_mps2, positive);
+  {
+    config::Reader m = r.optional_child("model");
+    o.drag_per_thrust_xy = m.optional<Eigen::Vector2d>("drag_per_thrust_xy", o.drag_per_thrust_xy,
+                                                       Range{0.0, 1.0, false, true});
+    config::Reader roll = m.optional_child("roll");
+    o.roll_natural_frequency_radps =
+        roll.optional<double>("natural_frequency_radps", o.roll_natural_frequency_radps, positive);
+    o.roll_damping = roll.optional<double>("damping", o.roll_damping, positive);
+    o.roll_gain = roll.optional<double>("gain", o.roll_gain, positive);
+    config::Reader pitch = m.optional_child("pitch");
+    o.pitch_natural_frequency_radps = pitch.optional<double>(
+        "natural_frequency_radps", o.pitch_natural_frequency_radps, positive);
+    o.pitch_damping = pitch.optional<double>("damping", o.pitch_damping, positive);
+    o.pitch_gain = pitch.optional<double>("gain", o.pitch_gain, positive);
+    config::Reader yaw = m.optional_child("yaw_rate");
+    o.yaw_rate_time_constant_s =
+        yaw.optional<double>("time_constant_s", o.yaw_rate_time_constant_s, positive);
+    o.yaw_rate_gain = yaw.optional<double>("gain", o.yaw_rate_gain, nonnegative);
+  }
+  {
+    config::Reader v = r.optional_child("initial_variance");
+    o.initial_variance_position = v.optional<double>("position", o.initial_variance_position, positive);
+    o.initial_variance_velocity = v.optional<double>("velocity", o.initial_variance_velocity, positive);
+    o.initial_variance_attitude = v.optional<double>("attitude", o.initial_variance_attitude, positive);
+    o.initial_variance_angular_rate =
+        v.optional<double>("angular_rate", o.initial_variance_angular_rate, positive);
+    o.initial_variance_force = v.optional<double>("force", o.initial_variance_force, positive);
+    o.initial_variance_moment = v.optional<double>("moment", o.initial_variance_moment, positive);
+  }
+  {
+    config::Reader q = r.optional_child("process_noise");
+    o.process_noise_position = q.optional<double>("position", o.process_noise_position, nonnegative);
+    o.process_noise_velocity = q.optional<double>("velocity", o.process_noise_velocity, nonnegative);
+    o.process_noise_attitude = q.optional<double>("attitude", o.process_noise_attitude, nonnegative);
+    o.process_noise_angular_rate =
+        q.optional<double>("angular_rate", o.process_noise_angular_rate, nonnegative);
+    o.process_noise_force = q.optional<double>("force", o.process_noise_force, nonnegative);
+    o.process_noise_moment = q.optional<double>("moment", o.process_noise_moment, nonnegative);
+  }
+  {
+    config::Reader n = r.optional_child("measurement_noise");
+    o.measurement_noise_position =
+        n.optional<double>("position", o.measurement_noise_position, positive);
+    o.measurement_noise_velocity =
+        n.optional<double>("velocity", o.measurement_noise_velocity, positive);
+    o.measurement_noise_attitude =
+        n.optional<double>("attitude", o.measurement_noise_attitude, positive);
+  }
+  {
+    config::Reader l = r.optional_child("limits");
+    o.angular_rate_limit_radps =
+        l.optional<Eigen::Vector3d>("angular_rate_radps", o.angular_rate_limit_radps, positive);
+    o.force_limit_mps2 = l.optional<Eigen::Vector3d>("force_mps2", o.force_limit_mps2, positive);
+    o.moment_limit_radps2 =
+        l.optional<Eigen::Vector3d>("moment_radps2", o.moment_limit_radps2, positive);
+  }
+  try {
+    o.validate();
+  } catch (const OptionsError& e) {
+    throw r.error("", e.what());
+  }
+  return o;
 }
 
+void DisturbanceObserverOptions::save(config::Writer w) const {
+  w.set("sample_period_s", sample_period_s);
+  w.set("max_step_s", max_step_s);
+  w.set("gravity_mps2", gravity_mps2);
+  config::Writer m = w.child("model");
+  m.set("drag_per_thrust_xy", drag_per_thrust_xy);
+  m.child("roll")
+      .set("natural_frequency_radps", roll_natural_frequency_radps)
+      .set("damping", roll_damping)
+      .set("gain", roll_gain);
+  m.child("pitch")
+      .set("natural_frequency_radps", pitch_natural_frequency_radps)
+      .set("damping", pitch_damping)
+      .set("gain", pitch_gain);
+  m.child("yaw_rate").set("time_constant_s", yaw_rate_time_constant_s).set("gain", yaw_rate_gain);
+  w.child("initial_variance")
+      .set("position", initial_variance_position)
+      .set("velocity", initial_variance_velocity)
+      .set("attitude", initial_variance_attitude)
+      .set("angular_rate", initial_variance_angular_rate)
+      .set("force", initial_variance_force)
+      .set("moment", initial_variance_moment);
+  w.child("process_noise")
+      .set("position", process_noise_position)
+      .set("velocity", process_noise_velocity)
+      .set("attitude", process_noise_attitude)
+      .set("angular_rate", process_noise_angular_rate)
+      .set("force", process_noise_force)
+      .set("moment", process_noise_moment);
+  w.child("measurement_noise")
+      .set("position", measurement_noise_position)
+      .set("velocity", measurement_noise_velocity)
+      .set("attitude", measurement_noise_attitude);
+  w.child("limits")
+      .set("angular_rate_radps", angular_rate_limit_radps)
+      .set("force_mps2", force_limit_mps2)
+      .set("moment_radps2", moment_limit_radps2);
+}
+
+namespace {
+DisturbanceObserverOptions load_root(const config::Node& node) {
+  config::Reader r = node.reader();
+  DisturbanceObserverOptions o = DisturbanceObserverOptions::load(r);
+  r.finish();
+  return o;
+}
+}  // namespace
+
 DisturbanceObserverOptions load_disturbance_observer_options(const std::string& path) {
-  return read(detail::load_yaml_file(path), path);
+  return load_root(config::load_file(path));
 }
 
 DisturbanceObserverOptions parse_disturbance_observer_options(const std::string& yaml_text,
                                                               const std::string& source_name) {
-  return read(detail::parse_yaml_text(yaml_text, source_name), source_name);
+  return load_root(config::load_string(yaml_text, source_name));
 }
 
 ObserverInputVector ObserverInput::vector() const {

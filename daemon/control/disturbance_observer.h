@@ -26,6 +26,8 @@
 
 #include <Eigen/Core>
 
+#include "common/config/config.h"
+#include "common/config/writer.h"
 #include "daemon/control/options_error.h"
 
 namespace kestrel::control {
@@ -88,7 +90,10 @@ struct DisturbanceObserverOptions {
   Eigen::Vector3d moment_limit_radps2{20.0, 20.0, 20.0};
 
   void validate() const;  // OptionsError naming the field
-  std::string to_yaml() const;
+  // From / to the file format below (common/config; config::Error with file:line:column).
+  static DisturbanceObserverOptions load(config::Reader r);
+  void save(config::Writer w) const;
+  std::string to_yaml() const { return config::to_yaml(*this); }
 };
 
 // File format (config/disturbance_observer.yaml; all keys optional, unknown keys are errors):

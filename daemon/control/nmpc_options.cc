@@ -1,9 +1,7 @@
 #include "daemon/control/nmpc_options.h"
 
 #include <cmath>
-#include <sstream>
 
-#include "daemon/control/yaml_fields.h"
 
 namespace kestrel::control {
 namespace {
@@ -21,64 +19,92 @@ bool all_nonnegative(const V& v) {
   return v.allFinite() && (v.array() >= 0.0).all();
 }
 
-NmpcOptions read(const YAML::Node& root, const std::string& where) {
+}  // namespace
+
+NmpcOptions NmpcOptions::load(config::Reader r) {
+  using config::Range;
+  const Range positive = Range::greater_than(0.0);
+  const Range nonnegative = Range::at_least(0.0);
   NmpcOptions o;
-  detail::YamlFields f(root, where);
-  f.get("horizon_steps", &o.horizon_steps);
-  f.get("prediction_step_s", &o.prediction_step_s);
-  f.get("control_period_s", &o.control_period_s);
-  f.get("gravity_mps2", &o.gravity_mps2);
+  o.horizon_steps = r.optional<int>("horizon_steps", o.horizon_steps, Range{1, kMaxHorizonSteps});
+  o.prediction_step_s = r.optional<double>("prediction_step_s", o.prediction_step_s, positive);
+  o.control_period_s = r.optional<double>("control_period_s", o.control_period_s, positive);
+  o.gravity_mps2 = r.optional<double>("gravity_mps2", o.gravity_mps2, positive);
   {
-    auto m = f.section("model");
-    m.get("roll_time_constant_s", &o.roll_time_constant_s);
-    m.get("pitch_time_constant_s", &o.pitch_time_constant_s);
-    m.get("roll_gain", &o.roll_gain);
-    m.get("pitch_gain", &o.pitch_gain);
-    m.get("drag_per_thrust_xy", &o.drag_per_thrust_xy);
-    m.finish();
+    config::Reader m = r.optional_child("model");
+    o.roll_time_constant_s =
+        m.optional<double>("roll_time_constant_s", o.roll_time_constant_s, positive);
+    o.pitch_time_constant_s =
+        m.optional<double>("pitch_time_constant_s", o.pitch_time_constant_s, positive);
+    o.roll_gain = m.optional<double>("roll_gain", o.roll_gain, positive);
+    o.pitch_gain = m.optional<double>("pitch_gain", o.pitch_gain, positive);
+    o.drag_per_thrust_xy = m.optional<Eigen::Vector2d>("drag_per_thrust_xy", o.drag_per_thrust_xy,
+                                                       Range{0.0, 1.0, false, true});
   }
   {
-    auto w = f.section("weights");
-    w.get("position", &o.position_weight);
-    w.get("velocity", &o.velocity_weight);
-    w.get("attitude", &o.attitude_weight);
-    w.get("input", &o.input_weight);
-    w.finish();
+    config::Reader w = r.optional_child("weights");
+    o.position_weight = w.optional<Eigen::Vector3d>("position", o.position_weight, nonnegative);
+    o.velocity_weight = w.optional<Eigen::Vector3d>("velocity", o.velocity_weight, nonnegative);
+    o.attitude_weight = w.optional<Eigen::Vector2d>("attitude", o.attitude_weight, nonnegative);
+    o.input_weight = w.optional<Eigen::Vector3d>("input", o.input_weight, positive);
   }
   {
-    auto b = f.section("bounds");
-    double roll_max_deg = o.roll_max_rad / kRadPerDeg;
-    double pitch_max_deg = o.pitch_max_rad / kRadPerDeg;
-    b.get("roll_max_deg", &roll_max_deg);
-    b.get("pitch_max_deg", &pitch_max_deg);
-    o.roll_max_rad = roll_max_deg * kRadPerDeg;
-    o.pitch_max_rad = pitch_max_deg * kRadPerDeg;
-    b.get("thrust_min_mps2", &o.thrust_min_mps2);
-    b.get("thrust_max_mps2", &o.thrust_max_mps2);
-    b.finish();
+    config::Reader b = r.optional_child("bounds");
+    const Range angle_deg{0.0, 90.0, true, true};
+    o.roll_max_rad =
+        b.optional<double>("roll_max_deg", o.roll_max_rad / kRadPerDeg, angle_deg) * kRadPerDeg;
+    o.pitch_max_rad =
+        b.optional<double>("pitch_max_deg", o.pitch_max_rad / kRadPerDeg, angle_deg) * kRadPerDeg;
+    o.thrust_min_mps2 = b.optional<double>("thrust_min_mps2", o.thrust_min_mps2, nonnegative);
+    o.thrust_max_mps2 = b.optional<double>("thrust_max_mps2", o.thrust_max_mps2, positive);
   }
   {
-    auto y = f.section("yaw");
-    y.get("gain_per_s", &o.yaw_gain_per_s);
-    y.get("rate_limit_radps", &o.yaw_rate_limit_radps);
-    y.finish();
+    config::Reader y = r.optional_child("yaw");
+    o.yaw_gain_per_s = y.optional<double>("gain_per_s", o.yaw_gain_per_s, nonnegative);
+    o.yaw_rate_limit_radps = y.optional<double>("rate_limit_radps", o.yaw_rate_limit_radps, positive);
   }
   {
-    auto s = f.section("solver");
-    s.get("max_qp_iterations", &o.max_qp_iterations);
-    s.get("qp_tolerance", &o.qp_tolerance);
-    s.finish();
+    config::Reader s = r.optional_child("solver");
+    o.max_qp_iterations = s.optional<int>("max_qp_iterations", o.max_qp_iterations, Range::at_least(1));
+    o.qp_tolerance = s.optional<double>("qp_tolerance", o.qp_tolerance, positive);
   }
-  f.finish();
   try {
     o.validate();
   } catch (const OptionsError& e) {
-    throw OptionsError(where + ": " + e.what());
+    throw r.error("", e.what());
   }
   return o;
 }
 
-}  // namespace
+void NmpcOptions::save(config::Writer w) const {
+  w.set("horizon_steps", horizon_steps);
+  w.set("prediction_step_s", prediction_step_s);
+  w.set("control_period_s", control_period_s);
+  w.set("gravity_mps2", gravity_mps2);
+  config::Writer m = w.child("model");
+  m.set("roll_time_constant_s", roll_time_constant_s);
+  m.set("pitch_time_constant_s", pitch_time_constant_s);
+  m.set("roll_gain", roll_gain);
+  m.set("pitch_gain", pitch_gain);
+  m.set("drag_per_thrust_xy", drag_per_thrust_xy);
+  config::Writer wt = w.child("weights");
+  wt.set("position", position_weight);
+  wt.set("velocity", velocity_weight);
+  wt.set("attitude", attitude_weight);
+  wt.set("input", input_weight);
+  config::Writer b = w.child("bounds");
+  b.set("roll_max_deg", roll_max_rad / kRadPerDeg);
+  b.set("pitch_max_deg", pitch_max_rad / kRadPerDeg);
+  b.set("thrust_min_mps2", thrust_min_mps2);
+  b.set("thrust_max_mps2", thrust_max_mps2);
+  config::Writer y = w.child("yaw");
+  y.set("gain_per_s", yaw_gain_per_s);
+  y.set("rate_limit_radps", yaw_rate_limit_radps);
+  config::Writer s = w.child("solver");
+  s.set("max_qp_iterations", max_qp_iterations);
+  s.set("qp_tolerance", qp_tolerance);
+}
+
 
 void NmpcOptions::validate() const {
   require(horizon_steps >= 1 && horizon_steps <= kMaxHorizonSteps, "horizon_steps",
@@ -121,47 +147,6 @@ void NmpcOptions::validate() const {
           "must be > 0");
 }
 
-std::string NmpcOptions::to_yaml() const {
-  std::ostringstream out;
-  out.precision(10);
-  auto list = [&out](const auto& v) {
-    out << "[";
-    for (Eigen::Index i = 0; i < v.size(); ++i) out << (i ? ", " : "") << v[i];
-    out << "]";
-  };
-  out << "horizon_steps: " << horizon_steps << "\n"
-      << "prediction_step_s: " << prediction_step_s << "\n"
-      << "control_period_s: " << control_period_s << "\n"
-      << "gravity_mps2: " << gravity_mps2 << "\n"
-      << "model:\n"
-      << "  roll_time_constant_s: " << roll_time_constant_s << "\n"
-      << "  pitch_time_constant_s: " << pitch_time_constant_s << "\n"
-      << "  roll_gain: " << roll_gain << "\n"
-      << "  pitch_gain: " << pitch_gain << "\n"
-      << "  drag_per_thrust_xy: ";
-  list(drag_per_thrust_xy);
-  out << "\nweights:\n  position: ";
-  list(position_weight);
-  out << "\n  velocity: ";
-  list(velocity_weight);
-  out << "\n  attitude: ";
-  list(attitude_weight);
-  out << "\n  input: ";
-  list(input_weight);
-  out << "\nbounds:\n"
-      << "  roll_max_deg: " << roll_max_rad / kRadPerDeg << "\n"
-      << "  pitch_max_deg: " << pitch_max_rad / kRadPerDeg << "\n"
-      << "  thrust_min_mps2: " << thrust_min_mps2 << "\n"
-      << "  thrust_max_mps2: " << thrust_max_mps2 << "\n"
-      << "yaw:\n"
-      << "  gain_per_s: " << yaw_gain_per_s << "\n"
-      << "  rate_limit_radps: " << yaw_rate_limit_radps << "\n"
-      << "solver:\n"
-      << "  max_qp_iterations: " << max_qp_iterations << "\n"
-      << "  qp_tolerance: " << qp_tolerance << "\n";
-  return out.str();
-}
-
 ModelParams NmpcOptions::model_params(const Eigen::Vector3d& external_accel_w_mps2,
                                       double yaw_rate_radps) const {
   ModelParams p;
@@ -176,12 +161,21 @@ ModelParams NmpcOptions::model_params(const Eigen::Vector3d& external_accel_w_mp
   return p;
 }
 
+namespace {
+NmpcOptions load_root(const config::Node& node) {
+  config::Reader r = node.reader();
+  NmpcOptions o = NmpcOptions::load(r);
+  r.finish();
+  return o;
+}
+}  // namespace
+
 NmpcOptions load_nmpc_options(const std::string& path) {
-  return read(detail::load_yaml_file(path), path);
+  return load_root(config::load_file(path));
 }
 
 NmpcOptions parse_nmpc_options(const std::string& yaml_text, const std::string& source_name) {
-  return read(detail::parse_yaml_text(yaml_text, source_name), source_name);
+  return load_root(config::load_string(yaml_text, source_name));
 }
 
 }  // namespace kestrel::control

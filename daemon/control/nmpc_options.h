@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include "common/config/config.h"
+#include "common/config/writer.h"
 #include "daemon/control/nmpc_model.h"
 #include "daemon/control/options_error.h"
 
@@ -51,8 +53,13 @@ struct NmpcOptions {
 
   // Throws OptionsError naming the first bad field.
   void validate() const;
+  // From / to the file format below (config::Reader / config::Writer of common/config). load()
+  // checks each value's range (config::Error with file:line:column: key.path) and then
+  // validate()s the whole (cross-field errors as config::Error at the map).
+  static NmpcOptions load(config::Reader r);
+  void save(config::Writer w) const;
   // The effective configuration in the file format (YAML), for logs.
-  std::string to_yaml() const;
+  std::string to_yaml() const { return config::to_yaml(*this); }
   // The model parameters for an external acceleration and a yaw rate.
   ModelParams model_params(const Eigen::Vector3d& external_accel_w_mps2 = Eigen::Vector3d::Zero(),
                            double yaw_rate_radps = 0.0) const;
@@ -70,7 +77,8 @@ struct NmpcOptions {
 //   bounds:  {roll_max_deg, pitch_max_deg, thrust_min_mps2, thrust_max_mps2}
 //   yaw:     {gain_per_s, rate_limit_radps}
 //   solver:  {max_qp_iterations, qp_tolerance}
-// The result is validated. Errors name the file and the key.
+// The result is validated; unknown keys are errors. Errors (config::Error) name the file, line,
+// column and key path.
 NmpcOptions load_nmpc_options(const std::string& path);
 NmpcOptions parse_nmpc_options(const std::string& yaml_text,
                                const std::string& source_name = "<nmpc options>");

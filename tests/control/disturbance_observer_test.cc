@@ -10,14 +10,14 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include "tests/control/local_numeric_jacobian.h"
+#include "common/math/numeric_jacobian.h"
 
 namespace kestrel::control {
 namespace {
 
 using I = ObserverIndex;
-using testing::jacobian_error;
-using testing::numeric_jacobian;
+using math::check_jacobian;
+using math::numeric_jacobian;
 
 constexpr double kPeriod_s = 0.02;
 constexpr int kPlantSubsteps = 10;
@@ -132,12 +132,18 @@ TEST(DisturbanceObserver, ModelJacobiansMatchNumeric) {
     ObserverStateMatrix A;
     ObserverInputMatrix B;
     obs.dynamics(x, u, &A, &B);
-    const auto A_num = numeric_jacobian<kObserverStateDim, kObserverStateDim>(
+    const auto A_num = numeric_jacobian(
         [&](const ObserverState& xx) { return obs.dynamics(xx, u); }, x);
-    const auto B_num = numeric_jacobian<kObserverStateDim, kObserverInputDim>(
+    const auto B_num = numeric_jacobian(
         [&](const ObserverInputVector& uu) { return obs.dynamics(x, uu); }, u);
-    EXPECT_LT(jacobian_error(A, A_num), 1e-7);
-    EXPECT_LT(jacobian_error(B, B_num), 1e-7);
+    {
+      const math::JacobianCheck c = check_jacobian(A, A_num, 1e-7);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
+    {
+      const math::JacobianCheck c = check_jacobian(B, B_num, 1e-7);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
   }
 }
 
@@ -296,14 +302,14 @@ TEST(DisturbanceObserverOptions, StrictParsing) {
   auto error_of = [](const std::string& yaml) -> std::string {
     try {
       parse_disturbance_observer_options(yaml, "obs.yaml");
-    } catch (const OptionsError& e) {
+    } catch (const config::Error& e) {
       return e.what();
     }
     return "";
   };
-  EXPECT_NE(error_of("model: {roll: {omega: 7}}\n").find("obs.yaml: model: roll: unknown key 'omega'"),
+  EXPECT_NE(error_of("model: {roll: {omega: 7}}\n").find("model.roll.omega: unknown key"),
             std::string::npos);
-  EXPECT_NE(error_of("limits: {force_mps2: [5, 5]}\n").find("'force_mps2': expected a list of 3"),
+  EXPECT_NE(error_of("limits: {force_mps2: [5, 5]}\n").find("limits.force_mps2: expected a sequence of 3"),
             std::string::npos);
   EXPECT_NE(error_of("measurement_noise: {position: 0}\n").find("measurement_noise.position"),
             std::string::npos);

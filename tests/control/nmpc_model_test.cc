@@ -8,13 +8,13 @@
 #include <gtest/gtest.h>
 
 #include "daemon/control/thrust_direction.h"
-#include "tests/control/local_numeric_jacobian.h"
+#include "common/math/numeric_jacobian.h"
 
 namespace kestrel::control {
 namespace {
 
-using testing::jacobian_error;
-using testing::numeric_jacobian;
+using math::check_jacobian;
+using math::numeric_jacobian;
 
 constexpr double kJacobianTolerance = 1e-7;
 
@@ -47,11 +47,14 @@ TEST(ThrustDirection, IsUnitAndPartialsMatchNumeric) {
     const Eigen::Vector3d a(ang(rng), ang(rng), yaw(rng));
     const ThrustDirection t = thrust_direction(a[0], a[1], a[2]);
     EXPECT_NEAR(t.z_w.norm(), 1.0, 1e-12);
-    const auto J = numeric_jacobian<3, 3>(
+    const auto J = numeric_jacobian(
         [](const Eigen::Vector3d& v) { return thrust_direction(v[0], v[1], v[2]).z_w; }, a);
     Eigen::Matrix3d analytic;
     analytic << t.dz_droll, t.dz_dpitch, t.dz_dyaw;
-    EXPECT_LT(jacobian_error(analytic, J), kJacobianTolerance) << analytic << "\n" << J;
+    {
+      const math::JacobianCheck c = check_jacobian(analytic, J, kJacobianTolerance);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
   }
 }
 
@@ -71,12 +74,18 @@ TEST(NmpcModel, ContinuousJacobiansMatchNumeric) {
     StateMatrix A;
     InputMatrix B;
     continuous_dynamics(s.x, s.u, p, &A, &B);
-    const auto A_num = numeric_jacobian<kStateDim, kStateDim>(
+    const auto A_num = numeric_jacobian(
         [&](const StateVector& x) { return continuous_dynamics(x, s.u, p); }, s.x);
-    const auto B_num = numeric_jacobian<kStateDim, kInputDim>(
+    const auto B_num = numeric_jacobian(
         [&](const InputVector& u) { return continuous_dynamics(s.x, u, p); }, s.u);
-    EXPECT_LT(jacobian_error(A, A_num), kJacobianTolerance) << "A\n" << A << "\n" << A_num;
-    EXPECT_LT(jacobian_error(B, B_num), kJacobianTolerance) << "B\n" << B << "\n" << B_num;
+    {
+      const math::JacobianCheck c = check_jacobian(A, A_num, kJacobianTolerance);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
+    {
+      const math::JacobianCheck c = check_jacobian(B, B_num, kJacobianTolerance);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
   }
 }
 
@@ -90,12 +99,18 @@ TEST(NmpcModel, DiscreteSensitivitiesMatchNumeric) {
     InputMatrix Gamma;
     const StateVector next = discrete_step(s.x, s.u, p, kDt_s, &Phi, &Gamma);
     EXPECT_TRUE(next.isApprox(discrete_step(s.x, s.u, p, kDt_s), 1e-15));
-    const auto Phi_num = numeric_jacobian<kStateDim, kStateDim>(
+    const auto Phi_num = numeric_jacobian(
         [&](const StateVector& x) { return discrete_step(x, s.u, p, kDt_s); }, s.x);
-    const auto Gamma_num = numeric_jacobian<kStateDim, kInputDim>(
+    const auto Gamma_num = numeric_jacobian(
         [&](const InputVector& u) { return discrete_step(s.x, u, p, kDt_s); }, s.u);
-    EXPECT_LT(jacobian_error(Phi, Phi_num), kJacobianTolerance) << Phi << "\n" << Phi_num;
-    EXPECT_LT(jacobian_error(Gamma, Gamma_num), kJacobianTolerance) << Gamma << "\n" << Gamma_num;
+    {
+      const math::JacobianCheck c = check_jacobian(Phi, Phi_num, kJacobianTolerance);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
+    {
+      const math::JacobianCheck c = check_jacobian(Gamma, Gamma_num, kJacobianTolerance);
+      EXPECT_TRUE(c.ok) << c.message;
+    }
 
     // The controlled-state variant is the top-left block.
     ControlledStateMatrix Phi8;

@@ -92,7 +92,7 @@ void expect_error(const std::string& yaml, const std::string& needle) {
   try {
     parse_nmpc_options(yaml, "test.yaml");
     ADD_FAILURE() << "no error for: " << yaml;
-  } catch (const OptionsError& e) {
+  } catch (const config::Error& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(needle), std::string::npos) << what;
     EXPECT_NE(what.find("test.yaml"), std::string::npos) << what;
@@ -100,16 +100,16 @@ void expect_error(const std::string& yaml, const std::string& needle) {
 }
 
 TEST(NmpcOptions, ErrorsNameTheFileAndTheKey) {
-  expect_error("horizon_stepz: 20\n", "unknown key 'horizon_stepz'");
-  expect_error("weights: {position: [1, 2]}\n", "'position': expected a list of 3 numbers");
+  expect_error("horizon_stepz: 20\n", "test.yaml:1:1: horizon_stepz: unknown key");
+  expect_error("weights: {position: [1, 2]}\n",
+               "test.yaml:1:11: weights.position: expected a sequence of 3 numbers");
   expect_error("weights: {input: [1, 0, 1]}\n", "weights.input");
   expect_error("bounds: {thrust_max_mps2: 9}\n", "hover thrust");
-  expect_error("model: {roll_gain: abc}\n", "'roll_gain': expected a number, got 'abc'");
-  expect_error("model: {roll_tau: 1}\n", "model: unknown key 'roll_tau'");
+  expect_error("model: {roll_gain: abc}\n", "test.yaml:1:9: model.roll_gain: expected a number");
+  expect_error("model: {roll_tau: 1}\n", "model.roll_tau: unknown key");
   expect_error("horizon_steps: 0\n", "horizon_steps");
-  expect_error("[1, 2]\n", "expected a map");
-  expect_error("a: [\n", "YAML error");
-  EXPECT_THROW(load_nmpc_options("/nonexistent/nmpc.yaml"), OptionsError);
+  expect_error("a: [\n", "invalid YAML");
+  EXPECT_THROW(load_nmpc_options("/nonexistent/nmpc.yaml"), config::Error);
 }
 
 }  // namespace
