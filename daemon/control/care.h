@@ -13,9 +13,9 @@
 namespace kestrel::control {
 
 struct CareResult {
-  Eigen::MatrixXd P;        // symmetric, n x n
-  double residual = 0.0;    // max |A'P + PA - PGP + Q| entry
-  int iterations = 0;       // sign-function Newton iterations
+  Eigen::MatrixXd P;      // symmetric, n x n
+  double residual = 0.0;  // max |A'P + PA - PGP + Q| entry
+  int iterations = 0;     // sign-function Newton iterations
 };
 
 // Throws std::invalid_argument for inconsistent shapes or a non-positive-definite R and

@@ -102,9 +102,12 @@ DisturbanceObserverOptions DisturbanceObserverOptions::load(config::Reader r) {
   }
   {
     config::Reader v = r.optional_child("initial_variance");
-    o.initial_variance_position = v.optional<double>("position", o.initial_variance_position, positive);
-    o.initial_variance_velocity = v.optional<double>("velocity", o.initial_variance_velocity, positive);
-    o.initial_variance_attitude = v.optional<double>("attitude", o.initial_variance_attitude, positive);
+    o.initial_variance_position =
+        v.optional<double>("position", o.initial_variance_position, positive);
+    o.initial_variance_velocity =
+        v.optional<double>("velocity", o.initial_variance_velocity, positive);
+    o.initial_variance_attitude =
+        v.optional<double>("attitude", o.initial_variance_attitude, positive);
     o.initial_variance_angular_rate =
         v.optional<double>("angular_rate", o.initial_variance_angular_rate, positive);
     o.initial_variance_force = v.optional<double>("force", o.initial_variance_force, positive);
@@ -112,9 +115,12 @@ DisturbanceObserverOptions DisturbanceObserverOptions::load(config::Reader r) {
   }
   {
     config::Reader q = r.optional_child("process_noise");
-    o.process_noise_position = q.optional<double>("position", o.process_noise_position, nonnegative);
-    o.process_noise_velocity = q.optional<double>("velocity", o.process_noise_velocity, nonnegative);
-    o.process_noise_attitude = q.optional<double>("attitude", o.process_noise_attitude, nonnegative);
+    o.process_noise_position =
+        q.optional<double>("position", o.process_noise_position, nonnegative);
+    o.process_noise_velocity =
+        q.optional<double>("velocity", o.process_noise_velocity, nonnegative);
+    o.process_noise_attitude =
+        q.optional<double>("attitude", o.process_noise_attitude, nonnegative);
     o.process_noise_angular_rate =
         q.optional<double>("angular_rate", o.process_noise_angular_rate, nonnegative);
     o.process_noise_force = q.optional<double>("force", o.process_noise_force, nonnegative);
@@ -238,8 +244,7 @@ void DisturbanceObserver::initialize(const ObserverMeasurement& z) {
 }
 
 ObserverState DisturbanceObserver::dynamics(const ObserverState& x, const ObserverInputVector& u,
-                                            ObserverStateMatrix* A,
-                                            ObserverInputMatrix* B) const {
+                                            ObserverStateMatrix* A, ObserverInputMatrix* B) const {
   const auto& o = options_;
   const double T = u[2];
   const Eigen::Vector3d att = x.segment<3>(I::kAttitude);
@@ -256,8 +261,8 @@ ObserverState DisturbanceObserver::dynamics(const ObserverState& x, const Observ
 
   ObserverState xdot = ObserverState::Zero();
   xdot.segment<3>(I::kPosition) = v;
-  xdot.segment<3>(I::kVelocity) = T * (dir.z_w - drag) + Eigen::Vector3d(0, 0, -o.gravity_mps2) +
-                                  x.segment<3>(I::kForce);
+  xdot.segment<3>(I::kVelocity) =
+      T * (dir.z_w - drag) + Eigen::Vector3d(0, 0, -o.gravity_mps2) + x.segment<3>(I::kForce);
   xdot.segment<3>(I::kAttitude) = rate;
   const Eigen::Vector3d moment = x.segment<3>(I::kMoment);
   xdot[I::kAngularRate + 0] = wr2 * (o.roll_gain * u[0] - att[0]) - cr * rate[0] + moment[0];

@@ -120,8 +120,8 @@ NonlinearMpc::NonlinearMpc(const NmpcOptions& options)
 void NonlinearMpc::reset() { have_warm_start_ = false; }
 
 double NonlinearMpc::yaw_rate_command(double yaw_rad, const ReferencePoint& reference0) const {
-  const double rate = reference0.yaw_rate_radps +
-                      options_.yaw_gain_per_s * wrap_pi(reference0.yaw_rad - yaw_rad);
+  const double rate =
+      reference0.yaw_rate_radps + options_.yaw_gain_per_s * wrap_pi(reference0.yaw_rad - yaw_rad);
   return std::clamp(rate, -options_.yaw_rate_limit_radps, options_.yaw_rate_limit_radps);
 }
 
@@ -142,8 +142,7 @@ double NonlinearMpc::terminal_cost(const StateVector& x, const ControlledStateVe
   return e.dot(P_terminal_ * e);
 }
 
-void NonlinearMpc::build_reference(const StateVector& x0,
-                                   std::span<const ReferencePoint> reference,
+void NonlinearMpc::build_reference(const StateVector& x0, std::span<const ReferencePoint> reference,
                                    const ModelParams& params,
                                    std::vector<ControlledStateVector>* x_ref,
                                    std::vector<InputVector>* u_ref) const {
@@ -163,22 +162,19 @@ double NonlinearMpc::evaluate_cost(const StateVector& x0, std::span<const InputV
   if (static_cast<int>(inputs.size()) != N || static_cast<int>(reference.size()) != N + 1) {
     return std::nan("");
   }
-  const ModelParams params =
-      options_.model_params(external_accel_w_mps2, yaw_rate_command(x0[StateIndex::kYaw],
-                                                                    reference[0]));
+  const ModelParams params = options_.model_params(
+      external_accel_w_mps2, yaw_rate_command(x0[StateIndex::kYaw], reference[0]));
   const double dt = options_.prediction_step_s;
   StateVector x = x0;
   double J = 0.0;
   for (int k = 0; k < N; ++k) {
-    const ReferenceSample s =
-        reference_sample(reference[k], x0[StateIndex::kYaw] + k * dt * params.yaw_rate_radps,
-                         params);
+    const ReferenceSample s = reference_sample(
+        reference[k], x0[StateIndex::kYaw] + k * dt * params.yaw_rate_radps, params);
     J += stage_cost(x, inputs[k], s.x_ref, s.u_ref);
     x = discrete_step(x, inputs[k], params, dt);
   }
   const ReferenceSample s =
-      reference_sample(reference[N], x0[StateIndex::kYaw] + N * dt * params.yaw_rate_radps,
-                       params);
+      reference_sample(reference[N], x0[StateIndex::kYaw] + N * dt * params.yaw_rate_radps, params);
   return J + terminal_cost(x, s.x_ref);
 }
 

@@ -125,13 +125,13 @@ class NonlinearMpc {
   InputVector u_min_, u_max_;
 
   RiccatiBoxQp qp_;
-  std::vector<StateVector> x_lin_;        // N + 1, linearisation trajectory
-  std::vector<InputVector> u_lin_;        // N
+  std::vector<StateVector> x_lin_;            // N + 1, linearisation trajectory
+  std::vector<InputVector> u_lin_;            // N
   std::vector<ControlledStateVector> x_ref_;  // N + 1
-  std::vector<InputVector> u_ref_;        // N + 1
-  std::vector<StateVector> x_pred_;       // N + 1
-  std::vector<InputVector> u_pred_;       // N
-  std::vector<InputVector> u_warm_;       // N, the previous solution
+  std::vector<InputVector> u_ref_;            // N + 1
+  std::vector<StateVector> x_pred_;           // N + 1
+  std::vector<InputVector> u_pred_;           // N
+  std::vector<InputVector> u_warm_;           // N, the previous solution
   bool have_warm_start_ = false;
   NmpcCommand last_command_;
 };

@@ -1,10 +1,11 @@
 // Solve time of the nonlinear MPC per control step, over closed-loop runs on the nominal model:
 // a step response (1 m in x, y and z and back), a trajectory (a horizontal circle with a
-// vertical oscillation and a turning yaw) and a step large enough to saturate the inputs. Reports the median, the 99th percentile and the
-// maximum of the per-step solve time (NmpcResult::solve_time_ns, the whole solve() call, wall
-// clock) as counters p50_us, p99_us, max_us; the same quantiles of the thread's CPU time per
-// solve (cpu_p50_us, cpu_p99_us: without preemption by other processes); the mean QP
-// iterations and the fraction of steps with an input at a bound.
+// vertical oscillation and a turning yaw) and a step large enough to saturate the inputs. Reports
+// the median, the 99th percentile and the maximum of the per-step solve time
+// (NmpcResult::solve_time_ns, the whole solve() call, wall clock) as counters p50_us, p99_us,
+// max_us; the same quantiles of the thread's CPU time per solve (cpu_p50_us, cpu_p99_us: without
+// preemption by other processes); the mean QP iterations and the fraction of steps with an input at
+// a bound.
 //
 //   build-*/bench/kestrel_nmpc_benchmark --benchmark_repetitions=1
 #include <time.h>
@@ -54,8 +55,8 @@ ReferencePoint reference_at(Scenario scenario, double t_s) {
   const double w = kOmega_radps;
   r.p_w_m = Eigen::Vector3d(kRadius_m * (c - 1.0), kRadius_m * s, 1.0 + kHeave_m * s2);
   r.v_w_mps = Eigen::Vector3d(-kRadius_m * w * s, kRadius_m * w * c, 2.0 * w * kHeave_m * c2);
-  r.a_w_mps2 = Eigen::Vector3d(-kRadius_m * w * w * c, -kRadius_m * w * w * s,
-                               -4.0 * w * w * kHeave_m * s2);
+  r.a_w_mps2 =
+      Eigen::Vector3d(-kRadius_m * w * w * c, -kRadius_m * w * w * s, -4.0 * w * w * kHeave_m * s2);
   r.yaw_rad = 0.3 * t_s;
   r.yaw_rate_radps = 0.3;
   return r;
@@ -93,8 +94,8 @@ void closed_loop(benchmark::State& state, Scenario scenario) {
       if (res.active_bounds > 0) ++saturated_steps;
       const InputVector u(res.command.roll_cmd_rad, res.command.pitch_cmd_rad,
                           res.command.thrust_mps2);
-      x = discrete_step(x, u, options.model_params(external_accel_w_mps2,
-                                                   res.command.yaw_rate_cmd_radps),
+      x = discrete_step(x, u,
+                        options.model_params(external_accel_w_mps2, res.command.yaw_rate_cmd_radps),
                         period);
     }
   }

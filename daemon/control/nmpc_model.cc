@@ -130,8 +130,8 @@ StateVector discrete_step(const StateVector& x, const InputVector& u, const Mode
 }
 
 StateVector discrete_step_controlled(const StateVector& x, const InputVector& u,
-                                     const ModelParams& p, double dt_s,
-                                     ControlledStateMatrix* Phi8, ControlledInputMatrix* Gamma8) {
+                                     const ModelParams& p, double dt_s, ControlledStateMatrix* Phi8,
+                                     ControlledInputMatrix* Gamma8) {
   if (Phi8 == nullptr && Gamma8 == nullptr) return rk4<kControlledStateDim>(x, u, p, dt_s, nullptr);
   Eigen::Matrix<double, kControlledStateDim, kControlledStateDim + kInputDim> S;
   const StateVector next = rk4<kControlledStateDim>(x, u, p, dt_s, &S);
@@ -157,7 +157,8 @@ FeedForward feed_forward(const Eigen::Vector3d& a_w_mps2, const Eigen::Vector3d&
   const double s = (-td + std::sqrt(disc)) / tt;
   if (!(s > 0.0)) return ff;
   const Eigen::Vector3d z_w = t * s + d;
-  // Into the yaw frame: z_y = Rz(-yaw) z_w = (cos(roll) sin(pitch), -sin(roll), cos(pitch) cos(roll)).
+  // Into the yaw frame: z_y = Rz(-yaw) z_w = (cos(roll) sin(pitch), -sin(roll), cos(pitch)
+  // cos(roll)).
   const double cy = std::cos(yaw_rad), sy = std::sin(yaw_rad);
   const double zx = cy * z_w.x() + sy * z_w.y();
   const double zy = -sy * z_w.x() + cy * z_w.y();

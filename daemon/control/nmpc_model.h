@@ -54,12 +54,12 @@ using ControlledInputMatrix = Eigen::Matrix<double, kControlledStateDim, kInputD
 struct ModelParams {
   double roll_time_constant_s = 0.253;
   double pitch_time_constant_s = 0.267;
-  double roll_gain = 1.101;   // steady-state roll / roll_cmd
-  double pitch_gain = 1.097;  // steady-state pitch / pitch_cmd
+  double roll_gain = 1.101;                        // steady-state roll / roll_cmd
+  double pitch_gain = 1.097;                       // steady-state pitch / pitch_cmd
   Eigen::Vector2d drag_per_thrust_xy{0.01, 0.01};  // kd_x, kd_y [1/m]: drag accel = T kd v
   double gravity_mps2 = 9.81;
   Eigen::Vector3d external_accel_w_mps2 = Eigen::Vector3d::Zero();  // F_ext / m
-  double yaw_rate_radps = 0.0;  // eq. (6), held constant
+  double yaw_rate_radps = 0.0;                                      // eq. (6), held constant
 };
 
 // x' = f(x, u); A = df/dx (9x9), B = df/du (9x3).
@@ -74,8 +74,8 @@ StateVector discrete_step(const StateVector& x, const InputVector& u, const Mode
 // Phi8 = d x_next[0:8] / d x[0:8], Gamma8 = d x_next[0:8] / du (the top-left blocks of
 // discrete_step's Phi and Gamma). This is what the MPC's QP uses; it is cheaper.
 StateVector discrete_step_controlled(const StateVector& x, const InputVector& u,
-                                     const ModelParams& p, double dt_s,
-                                     ControlledStateMatrix* Phi8, ControlledInputMatrix* Gamma8);
+                                     const ModelParams& p, double dt_s, ControlledStateMatrix* Phi8,
+                                     ControlledInputMatrix* Gamma8);
 
 // Steady attitude and thrust that make the model follow an acceleration: the roll and pitch
 // (and the commands that hold them, angle / gain) and the thrust T such that, at velocity v_w and

@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-
 namespace kestrel::control {
 namespace {
 
@@ -61,11 +60,13 @@ NmpcOptions NmpcOptions::load(config::Reader r) {
   {
     config::Reader y = r.optional_child("yaw");
     o.yaw_gain_per_s = y.optional<double>("gain_per_s", o.yaw_gain_per_s, nonnegative);
-    o.yaw_rate_limit_radps = y.optional<double>("rate_limit_radps", o.yaw_rate_limit_radps, positive);
+    o.yaw_rate_limit_radps =
+        y.optional<double>("rate_limit_radps", o.yaw_rate_limit_radps, positive);
   }
   {
     config::Reader s = r.optional_child("solver");
-    o.max_qp_iterations = s.optional<int>("max_qp_iterations", o.max_qp_iterations, Range::at_least(1));
+    o.max_qp_iterations =
+        s.optional<int>("max_qp_iterations", o.max_qp_iterations, Range::at_least(1));
     o.qp_tolerance = s.optional<double>("qp_tolerance", o.qp_tolerance, positive);
   }
   try {
@@ -105,7 +106,6 @@ void NmpcOptions::save(config::Writer w) const {
   s.set("qp_tolerance", qp_tolerance);
 }
 
-
 void NmpcOptions::validate() const {
   require(horizon_steps >= 1 && horizon_steps <= kMaxHorizonSteps, "horizon_steps",
           "must be in 1.." + std::to_string(kMaxHorizonSteps));
@@ -138,13 +138,11 @@ void NmpcOptions::validate() const {
           "bounds.thrust_max_mps2", "must be > thrust_min_mps2");
   require(thrust_min_mps2 < gravity_mps2 && gravity_mps2 < thrust_max_mps2, "bounds",
           "hover thrust (gravity_mps2) must lie strictly inside [thrust_min, thrust_max]");
-  require(std::isfinite(yaw_gain_per_s) && yaw_gain_per_s >= 0.0, "yaw.gain_per_s",
-          "must be >= 0");
-  require(std::isfinite(yaw_rate_limit_radps) && yaw_rate_limit_radps > 0.0,
-          "yaw.rate_limit_radps", "must be > 0");
-  require(max_qp_iterations >= 1, "solver.max_qp_iterations", "must be >= 1");
-  require(std::isfinite(qp_tolerance) && qp_tolerance > 0.0, "solver.qp_tolerance",
+  require(std::isfinite(yaw_gain_per_s) && yaw_gain_per_s >= 0.0, "yaw.gain_per_s", "must be >= 0");
+  require(std::isfinite(yaw_rate_limit_radps) && yaw_rate_limit_radps > 0.0, "yaw.rate_limit_radps",
           "must be > 0");
+  require(max_qp_iterations >= 1, "solver.max_qp_iterations", "must be >= 1");
+  require(std::isfinite(qp_tolerance) && qp_tolerance > 0.0, "solver.qp_tolerance", "must be > 0");
 }
 
 ModelParams NmpcOptions::model_params(const Eigen::Vector3d& external_accel_w_mps2,

@@ -45,8 +45,8 @@ class RiccatiBoxQp {
   struct Stage {
     Mx A = Mx::Identity();
     Bx B = Bx::Zero();
-    Vx q = Vx::Zero();  // state gradient at the linearisation point (unused for k = 0)
-    Vu r = Vu::Zero();  // input gradient
+    Vx q = Vx::Zero();              // state gradient at the linearisation point (unused for k = 0)
+    Vu r = Vu::Zero();              // input gradient
     Vu lower = Vu::Constant(-1.0);  // must satisfy lower <= 0 <= upper (du = 0 feasible)
     Vu upper = Vu::Constant(1.0);
   };
@@ -61,10 +61,10 @@ class RiccatiBoxQp {
 
   struct Info {
     Status status = Status::kNumericalFailure;
-    int iterations = 0;       // Newton steps taken
-    int factorizations = 0;   // Riccati factorisations (one per change of the binding set)
-    double objective = 0.0;   // phi at the returned du (<= 0: du = 0 is feasible)
-    int active_bounds = 0;    // input components at a bound in the returned du
+    int iterations = 0;      // Newton steps taken
+    int factorizations = 0;  // Riccati factorisations (one per change of the binding set)
+    double objective = 0.0;  // phi at the returned du (<= 0: du = 0 is feasible)
+    int active_bounds = 0;   // input components at a bound in the returned du
   };
 
   explicit RiccatiBoxQp(int horizon_steps);
@@ -74,9 +74,9 @@ class RiccatiBoxQp {
   // Problem data: set these, then solve().
   std::vector<Stage>& stages() { return stages_; }
   const std::vector<Stage>& stages() const { return stages_; }
-  Vx state_weight = Vx::Zero();  // diag W
-  Vu input_weight = Vu::Ones();  // diag R
-  Mx terminal_weight = Mx::Zero();  // P_N
+  Vx state_weight = Vx::Zero();       // diag W
+  Vu input_weight = Vu::Ones();       // diag R
+  Mx terminal_weight = Mx::Zero();    // P_N
   Vx terminal_gradient = Vx::Zero();  // p_N
 
   Info solve(const Settings& settings);

@@ -16,10 +16,10 @@
 namespace kestrel::control {
 
 struct ThrustDirection {
-  Eigen::Vector3d z_w;         // R_w_b e3 (unit)
-  Eigen::Vector3d dz_droll;    // d z_w / d roll
-  Eigen::Vector3d dz_dpitch;   // d z_w / d pitch
-  Eigen::Vector3d dz_dyaw;     // d z_w / d yaw
+  Eigen::Vector3d z_w;        // R_w_b e3 (unit)
+  Eigen::Vector3d dz_droll;   // d z_w / d roll
+  Eigen::Vector3d dz_dpitch;  // d z_w / d pitch
+  Eigen::Vector3d dz_dyaw;    // d z_w / d yaw
 };
 
 // z_w_b and (when with_partials) its partials at the given angles [rad].

@@ -8,3 +8,8 @@ kestrel_test(kestrel_disturbance_observer_test
   SOURCES disturbance_observer_test.cc
   DEPS kestrel_disturbance_observer kestrel_math yaml-cpp
   LABELS control)
+
+kestrel_test(kestrel_nmpc_with_observer_test
+  SOURCES nmpc_with_observer_test.cc
+  DEPS kestrel_nmpc kestrel_disturbance_observer
+  LABELS control)

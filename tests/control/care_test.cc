@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 namespace kestrel::control {
 namespace {
@@ -13,10 +13,9 @@ namespace {
 TEST(Care, ScalarMatchesClosedForm) {
   // 2 a P - P^2 b^2 / r + q = 0  ->  P = r (a + sqrt(a^2 + b^2 q / r)) / b^2.
   const double a = 0.7, b = 2.0, q = 3.0, r = 0.5;
-  const CareResult res = solve_continuous_are(Eigen::MatrixXd::Constant(1, 1, a),
-                                              Eigen::MatrixXd::Constant(1, 1, b),
-                                              Eigen::MatrixXd::Constant(1, 1, q),
-                                              Eigen::MatrixXd::Constant(1, 1, r));
+  const CareResult res =
+      solve_continuous_are(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
+                           Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r));
   const double expected = r * (a + std::sqrt(a * a + b * b * q / r)) / (b * b);
   EXPECT_NEAR(res.P(0, 0), expected, 1e-12);
 }

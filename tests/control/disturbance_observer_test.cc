@@ -6,9 +6,9 @@
 #include <random>
 #include <string>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Eigenvalues>
 
 #include "common/math/numeric_jacobian.h"
 
@@ -68,9 +68,12 @@ class Plant {
     std::normal_distribution<double> n(0.0, 1.0);
     ObserverMeasurement z;
     for (int i = 0; i < 3; ++i) {
-      z.p_w_m[i] = x_[I::kPosition + i] + noise_scale_ * std::sqrt(o.measurement_noise_position) * n(rng_);
-      z.v_w_mps[i] = x_[I::kVelocity + i] + noise_scale_ * std::sqrt(o.measurement_noise_velocity) * n(rng_);
-      z.rpy_rad[i] = x_[I::kAttitude + i] + noise_scale_ * std::sqrt(o.measurement_noise_attitude) * n(rng_);
+      z.p_w_m[i] =
+          x_[I::kPosition + i] + noise_scale_ * std::sqrt(o.measurement_noise_position) * n(rng_);
+      z.v_w_mps[i] =
+          x_[I::kVelocity + i] + noise_scale_ * std::sqrt(o.measurement_noise_velocity) * n(rng_);
+      z.rpy_rad[i] =
+          x_[I::kAttitude + i] + noise_scale_ * std::sqrt(o.measurement_noise_attitude) * n(rng_);
     }
     return z;
   }
@@ -132,10 +135,10 @@ TEST(DisturbanceObserver, ModelJacobiansMatchNumeric) {
     ObserverStateMatrix A;
     ObserverInputMatrix B;
     obs.dynamics(x, u, &A, &B);
-    const auto A_num = numeric_jacobian(
-        [&](const ObserverState& xx) { return obs.dynamics(xx, u); }, x);
-    const auto B_num = numeric_jacobian(
-        [&](const ObserverInputVector& uu) { return obs.dynamics(x, uu); }, u);
+    const auto A_num =
+        numeric_jacobian([&](const ObserverState& xx) { return obs.dynamics(xx, u); }, x);
+    const auto B_num =
+        numeric_jacobian([&](const ObserverInputVector& uu) { return obs.dynamics(x, uu); }, u);
     {
       const math::JacobianCheck c = check_jacobian(A, A_num, 1e-7);
       EXPECT_TRUE(c.ok) << c.message;
@@ -209,8 +212,9 @@ TEST(DisturbanceObserver, EnforcesTheLimits) {
   EXPECT_DOUBLE_EQ(tr.last_force.z(), 3.0);
   const Eigen::Vector3d rate = obs.state().segment<3>(I::kAngularRate);
   EXPECT_TRUE((rate.cwiseAbs().array() <= options.angular_rate_limit_radps.array()).all());
-  EXPECT_TRUE((obs.external_moment_radps2().cwiseAbs().array() <=
-               options.moment_limit_radps2.array()).all());
+  EXPECT_TRUE(
+      (obs.external_moment_radps2().cwiseAbs().array() <= options.moment_limit_radps2.array())
+          .all());
 }
 
 TEST(DisturbanceObserver, CovarianceStaysSymmetricPositiveDefinite) {
@@ -309,13 +313,16 @@ TEST(DisturbanceObserverOptions, StrictParsing) {
   };
   EXPECT_NE(error_of("model: {roll: {omega: 7}}\n").find("model.roll.omega: unknown key"),
             std::string::npos);
-  EXPECT_NE(error_of("limits: {force_mps2: [5, 5]}\n").find("limits.force_mps2: expected a sequence of 3"),
+  EXPECT_NE(error_of("limits: {force_mps2: [5, 5]}\n")
+                .find("limits.force_mps2: expected a sequence of 3"),
             std::string::npos);
   EXPECT_NE(error_of("measurement_noise: {position: 0}\n").find("measurement_noise.position"),
             std::string::npos);
-  EXPECT_NE(error_of("process_noise: {force: -1}\n").find("process_noise.force"), std::string::npos);
+  EXPECT_NE(error_of("process_noise: {force: -1}\n").find("process_noise.force"),
+            std::string::npos);
   EXPECT_EQ(error_of("process_noise: {force: 0.1}\n"), "");
-  const DisturbanceObserverOptions o = parse_disturbance_observer_options("process_noise: {force: 0.1}\n");
+  const DisturbanceObserverOptions o =
+      parse_disturbance_observer_options("process_noise: {force: 0.1}\n");
   EXPECT_DOUBLE_EQ(o.process_noise_force, 0.1);
   EXPECT_EQ(parse_disturbance_observer_options(o.to_yaml()).to_yaml(), o.to_yaml());
 }

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "daemon/control/thrust_direction.h"
 #include "common/math/numeric_jacobian.h"
+#include "daemon/control/thrust_direction.h"
 
 namespace kestrel::control {
 namespace {
@@ -74,10 +74,10 @@ TEST(NmpcModel, ContinuousJacobiansMatchNumeric) {
     StateMatrix A;
     InputMatrix B;
     continuous_dynamics(s.x, s.u, p, &A, &B);
-    const auto A_num = numeric_jacobian(
-        [&](const StateVector& x) { return continuous_dynamics(x, s.u, p); }, s.x);
-    const auto B_num = numeric_jacobian(
-        [&](const InputVector& u) { return continuous_dynamics(s.x, u, p); }, s.u);
+    const auto A_num =
+        numeric_jacobian([&](const StateVector& x) { return continuous_dynamics(x, s.u, p); }, s.x);
+    const auto B_num =
+        numeric_jacobian([&](const InputVector& u) { return continuous_dynamics(s.x, u, p); }, s.u);
     {
       const math::JacobianCheck c = check_jacobian(A, A_num, kJacobianTolerance);
       EXPECT_TRUE(c.ok) << c.message;

@@ -36,7 +36,8 @@ void expect_equal(const NmpcOptions& a, const NmpcOptions& b) {
 }
 
 TEST(NmpcOptions, CommittedConfigEqualsDefaults) {
-  const NmpcOptions loaded = load_nmpc_options(std::string(KESTREL_SOURCE_DIR) + "/config/nmpc.yaml");
+  const NmpcOptions loaded =
+      load_nmpc_options(std::string(KESTREL_SOURCE_DIR) + "/config/nmpc.yaml");
   expect_equal(loaded, NmpcOptions{});
 }
 

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 namespace kestrel::control {
 namespace {
@@ -57,8 +57,8 @@ struct LoopRun {
 
 // Closed loop towards a constant set point for duration_s.
 LoopRun closed_loop(NonlinearMpc& mpc, StateVector x, const std::vector<ReferencePoint>& reference,
-                double duration_s, const Eigen::Vector3d& f_true = Eigen::Vector3d::Zero(),
-                const Eigen::Vector3d& f_known = Eigen::Vector3d::Zero(), bool cold = false) {
+                    double duration_s, const Eigen::Vector3d& f_true = Eigen::Vector3d::Zero(),
+                    const Eigen::Vector3d& f_known = Eigen::Vector3d::Zero(), bool cold = false) {
   const NmpcOptions& o = mpc.options();
   LoopRun run;
   const int steps = static_cast<int>(std::lround(duration_s / o.control_period_s));
@@ -70,7 +70,8 @@ LoopRun closed_loop(NonlinearMpc& mpc, StateVector x, const std::vector<Referenc
     run.qp_iterations += res.qp_iterations;
     run.true_cost_sum += mpc.evaluate_cost(x, res.predicted_inputs, reference, f_known);
     run.bounds_ok = run.bounds_ok && within_bounds(o, input_of(res.command));
-    for (const InputVector& u : res.predicted_inputs) run.bounds_ok = run.bounds_ok && within_bounds(o, u);
+    for (const InputVector& u : res.predicted_inputs)
+      run.bounds_ok = run.bounds_ok && within_bounds(o, u);
     x = plant_step(o, x, res.command, f_true);
   }
   run.states.push_back(x);
@@ -197,7 +198,7 @@ TEST(Nmpc, WarmStartLowersTheLinearisationCostAndIterations) {
   const auto ref = hold(warm, ref_target);
   const LoopRun run_w = closed_loop(warm, at(Eigen::Vector3d(0, 0, 1)), ref, 3.0);
   const LoopRun run_c = closed_loop(cold, at(Eigen::Vector3d(0, 0, 1)), ref, 3.0,
-                                Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), true);
+                                    Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), true);
   EXPECT_LE(run_w.qp_iterations, run_c.qp_iterations);
   EXPECT_LT(run_w.true_cost_sum, run_c.true_cost_sum * 1.0001);
   // At the same state mid-transient, the warm linearisation is much closer to the optimum.
@@ -268,10 +269,10 @@ TEST(Nmpc, IsDeterministic) {
   const NmpcOptions o;
   NonlinearMpc a(o), b(o);
   const auto ref = hold(a, Eigen::Vector3d(2.0, 1.0, 3.0), 1.0);
-  const LoopRun ra = closed_loop(a, at(Eigen::Vector3d(0, 0, 1)), ref, 2.0, Eigen::Vector3d(0.3, 0, 0),
-                             Eigen::Vector3d(0.2, 0, 0));
-  const LoopRun rb = closed_loop(b, at(Eigen::Vector3d(0, 0, 1)), ref, 2.0, Eigen::Vector3d(0.3, 0, 0),
-                             Eigen::Vector3d(0.2, 0, 0));
+  const LoopRun ra = closed_loop(a, at(Eigen::Vector3d(0, 0, 1)), ref, 2.0,
+                                 Eigen::Vector3d(0.3, 0, 0), Eigen::Vector3d(0.2, 0, 0));
+  const LoopRun rb = closed_loop(b, at(Eigen::Vector3d(0, 0, 1)), ref, 2.0,
+                                 Eigen::Vector3d(0.3, 0, 0), Eigen::Vector3d(0.2, 0, 0));
   ASSERT_EQ(ra.states.size(), rb.states.size());
   for (std::size_t i = 0; i < ra.states.size(); ++i) EXPECT_EQ(ra.states[i], rb.states[i]);
   for (std::size_t i = 0; i < ra.results.size(); ++i) {

@@ -4,9 +4,9 @@
 
 #include <random>
 
+#include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
 
 namespace kestrel::control {
 namespace {
@@ -80,7 +80,8 @@ void fill_random(RiccatiBoxQp* qp, std::mt19937& rng, double bound_scale) {
 
 Eigen::VectorXd stacked(const std::vector<InputVector>& du) {
   Eigen::VectorXd z(static_cast<Eigen::Index>(du.size()) * kNu);
-  for (std::size_t k = 0; k < du.size(); ++k) z.segment(static_cast<Eigen::Index>(k) * kNu, kNu) = du[k];
+  for (std::size_t k = 0; k < du.size(); ++k)
+    z.segment(static_cast<Eigen::Index>(k) * kNu, kNu) = du[k];
   return z;
 }
 
