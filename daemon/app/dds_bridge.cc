@@ -91,7 +91,7 @@ void DdsBridge::publish_broadcast(const N1Telemetry& t, int64_t stamp_ns) {
   dds::Sample<msgs::AutopilotState> s;
   set_header(s->header, stamp_ns, "ned");
   s->presence = t.presence;
-  s->broadcast_seq = static_cast<uint16_t>(t.sequence);
+  s->broadcast_seq = t.broadcast_seq;
   s->time_ticks = t.ticks_400hz;
   s->time_ns = t.time_ns;
   s->time_sync_flag = t.time_sync_flag;
@@ -159,7 +159,7 @@ void DdsBridge::publish_status(const N1Driver& driver, const DaemonHealth& healt
   dds::set_string(s->estimator_state, health.estimator_state);
   dds::set_string(s->controller_state, health.controller_state);
   dds::set_string(s->firmware_version, st.version_name);
-  dds::set_string(s->last_error, st.text);
+  dds::set_string(s->last_error, st.last_error);
   s->uptime_ns = health.uptime_ns;
   impl_->status.write(*s, stamp_ns);
 
@@ -170,7 +170,7 @@ void DdsBridge::publish_status(const N1Driver& driver, const DaemonHealth& healt
   l->broadcast_rate_hz = static_cast<float>(h.broadcast_rate_hz);
   l->setpoint_rate_hz = static_cast<float>(h.setpoint_rate_hz);
   l->frames_ok = h.frames_ok;
-  l->frames_sent = h.setpoints_sent;
+  l->frames_sent = h.frames_sent;
   l->crc16_errors = h.crc16_errors;
   l->crc32_errors = h.crc32_errors;
   l->bytes_discarded = h.discarded_bytes;

@@ -60,6 +60,14 @@ int run(const Args& args) {
   daemon::N1DriverOptions n1_options;
   if (!args.n1_config.empty()) n1_options = daemon::load_n1_driver_options(args.n1_config);
 
+  // The port opens first: in lockstep the simulator starts writing as soon as the clock attaches,
+  // and those bytes are counted by the lockstep barrier, so the port must not flush them.
+  daemon::SerialOptions serial_options;
+  serial_options.path = args.n1_port;
+  serial_options.baud = args.baud;
+  serial_options.flush_on_open = args.lockstep.empty();
+  daemon::SerialPort port = daemon::SerialPort::open(serial_options);
+
   std::unique_ptr<time::Clock> clock;
   time::LockstepClock* lockstep = nullptr;
   if (!args.lockstep.empty()) {
@@ -69,8 +77,6 @@ int run(const Args& args) {
   } else {
     clock = std::make_unique<time::WallClock>();
   }
-
-  daemon::SerialPort port = daemon::SerialPort::open(args.n1_port, args.baud);
   daemon::N1Driver driver(n1_options, *clock);
   daemon::Supervisor supervisor(daemon::SupervisorOptions{}, driver);
   dds::Participant participant;

@@ -933,11 +933,19 @@ std::vector<uint8_t> N1Driver::tick(int64_t now_ns) {
   step_setpoints(now_ns, out);
   health_.tx_bytes += out.size();
 
-  // Rate windows: events in (now - window, now].
+  // Rate windows: events in (now - window, now]. A steady stream's rate is its mean inter-arrival
+  // rate, (n - 1) / (last - first): counting n events per window would read 51 Hz for a 50 Hz
+  // stream whenever the window's edges fall just after an event. Once the stream pauses for more
+  // than two mean periods, the count per window takes over, so a stopped stream decays to 0.
   const int64_t window = options_.health_window_ns;
   auto trim = [&](std::deque<int64_t>& q) {
     while (!q.empty() && q.front() <= now_ns - window) q.pop_front();
-    return static_cast<double>(q.size()) / time::to_s(window);
+    const double per_window = static_cast<double>(q.size()) / time::to_s(window);
+    if (q.size() < 3 || q.back() <= q.front()) return per_window;
+    const double span_s = time::to_s(q.back() - q.front());
+    const double mean_period_s = span_s / static_cast<double>(q.size() - 1);
+    if (time::to_s(now_ns - q.back()) > 2.0 * mean_period_s) return per_window;
+    return static_cast<double>(q.size() - 1) / span_s;
   };
   health_.broadcast_rate_hz = trim(m.broadcast_times_ns);
   health_.setpoint_rate_hz = trim(m.setpoint_times_ns);

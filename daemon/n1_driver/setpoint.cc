@@ -61,11 +61,13 @@ MovementCommand velocity_command(const VelocitySetpoint& sp, const N1DriverOptio
     c.horizontal_speed = true;
   }
   const double vmax = options.max_vertical_speed_mps;
-  const double vd = clamp_to(-sp.vz_w_mps, -vmax, vmax, &c.vertical_speed);
+  // The vertical command is up-positive in every frame (DJI Onboard SDK: "vertical velocity,
+  // upward positive"), unlike the NED horizontal axes.
+  const double vz_up = clamp_to(sp.vz_w_mps, -vmax, vmax, &c.vertical_speed);
   const double rate = options.max_yaw_rate_dps;
   const double yaw_rate_dps = clamp_to(-sp.yaw_rate_radps * kDegPerRad, -rate, rate, &c.yaw_rate);
   if (clamped) *clamped = c;
-  return MovementCommand{kFlagVelocityGround, static_cast<float>(vn), static_cast<float>(ve), static_cast<float>(vd),
+  return MovementCommand{kFlagVelocityGround, static_cast<float>(vn), static_cast<float>(ve), static_cast<float>(vz_up),
                          static_cast<float>(yaw_rate_dps)};
 }
 

@@ -4,8 +4,9 @@
 // z up), world w = north-west-up. The N1 speaks FRD body / NED ground. Conversions:
 //   flag 0x2A (angle + thrust + yaw rate, body):   x = roll_deg = deg(roll_rad),
 //     y = pitch_deg = -deg(pitch_rad),  z = thrust_pct,  yaw = -deg(yaw_rate_radps)
-//   flag 0x48 (velocity + velocity + yaw rate, ground):  (x, y, z) = v_n = (vx_w, -vy_w, -vz_w)
-//     [m/s, NED],  yaw = -deg(yaw_rate_radps)
+//   flag 0x48 (velocity + velocity + yaw rate, ground):  (x, y) = (vx_w, -vy_w) [m/s, north, east],
+//     z = vz_w [m/s, up-positive: DJI's vertical commands are upward in every frame],
+//     yaw = -deg(yaw_rate_radps)
 // Thrust map (vehicle-and-sensor-facts.md): thrust_pct = offset + gain * thrust_N
 // (8.945 + 0.7389 * thrust_N on the flown vehicle), clipped to the autopilot's 10..100 %.
 #pragma once

@@ -132,7 +132,7 @@ CommandResult CommandClient::wait(std::uint64_t request_id, std::uint8_t kind, b
     while (auto ack = acks_.take()) {
       if ((*ack)->request_id != request_id || dds::str((*ack)->source) != source_) continue;
       AckEvent e{(*ack)->state, std::string(dds::str((*ack)->reason)),
-                 static_cast<double>(steady_ns() - start) * 1e-9};
+                 static_cast<double>(steady_ns() - start) * 1e-9, dds::from_ros_time((*ack)->header.stamp)};
       r.acks.push_back(e);
       r.reason = e.reason;
       r.elapsed_s = e.t_s;

@@ -28,6 +28,7 @@ struct AckEvent {
   std::uint8_t state = 0;  // CommandAck_Constants STATE_*
   std::string reason;
   double t_s = 0;  // seconds after sending
+  std::int64_t stamp_ns = 0;  // the ack's header stamp: when the vehicle reached the state (its clock)
 };
 
 enum class CommandOutcome {

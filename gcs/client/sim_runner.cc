@@ -48,6 +48,9 @@ std::vector<std::string> SimRunner::sim_command() const {
   if (!opt_.scenario.empty()) cmd.insert(cmd.end(), {"--scenario", opt_.scenario});
   if (opt_.seed) cmd.insert(cmd.end(), {"--seed", std::to_string(*opt_.seed)});
   if (opt_.lockstep) cmd.insert(cmd.end(), {"--lockstep", lockstep_path_});
+  if (opt_.lockstep && opt_.lockstep_max_speed > 0) {
+    cmd.insert(cmd.end(), {"--lockstep-max-speed", std::to_string(opt_.lockstep_max_speed)});
+  }
   return cmd;
 }
 

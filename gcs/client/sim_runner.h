@@ -22,6 +22,7 @@ struct SimOptions {
   std::string scenario;  // "" = the simulator's default
   std::optional<std::uint64_t> seed;
   bool lockstep = false;
+  double lockstep_max_speed = 0;     // lockstep: cap on simulated s per wall s (0: none)
   std::string bin_dir;            // "" = the folder of this executable
   bool log_to_files = false;      // children's output to <run>/<name>.log instead of ours
   double start_timeout_s = 10.0;  // for the pty link (and lockstep file) to appear

@@ -47,6 +47,7 @@ struct Options {
   std::string vehicle = "m100";
   double duration_s = 0.0;
   double realtime_factor = 1.0;
+  double lockstep_max_speed = 0.0;  // lockstep: at most this many simulated seconds per second (0: no cap)
   std::string control;  // empty: /tmp/kestrel-<vehicle>-sim.sock; "none": no control socket
   bool json = false;
 };
@@ -176,6 +177,17 @@ int run(const Options& opt) {
                   << " bytes reported by the consumer did not arrive; going on" << std::endl;
         rx_total = expected;
       }
+      if (opt.lockstep_max_speed > 0.0) {
+        // Lockstep still decides what happens; this only caps how fast, so that an observer
+        // outside the lockstep (a test, a person) can follow the flight.
+        const int64_t due = wall0 + static_cast<int64_t>(static_cast<double>(t - start_ns) /
+                                                         opt.lockstep_max_speed);
+        const int64_t left_ns = due - time::monotonic_ns();
+        if (left_ns > 0) {
+          timespec ts{static_cast<time_t>(left_ns / time::kNsPerS), static_cast<long>(left_ns % time::kNsPerS)};
+          nanosleep(&ts, nullptr);
+        }
+      }
     } else if (opt.realtime_factor > 0.0) {
       const int64_t due = wall0 + static_cast<int64_t>(static_cast<double>(t - start_ns) /
                                                        opt.realtime_factor);
@@ -235,6 +247,9 @@ int main(int argc, char** argv) {
                  "Simulated seconds per wall second in real-time mode (0: as fast as possible)")
       ->check(CLI::NonNegativeNumber)
       ->default_str("1");
+  app.add_option("--lockstep-max-speed", opt.lockstep_max_speed,
+                 "In lockstep, at most this many simulated seconds per wall second (0: no cap)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--control", opt.control,
                  "UNIX socket for the simulator's commands (status, mode, wind, rc); default "
                  "/tmp/kestrel-<vehicle>-sim.sock, 'none' for no socket");

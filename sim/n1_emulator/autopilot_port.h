@@ -29,7 +29,7 @@ struct AutopilotTelemetry {
   uint8_t position_health = 0;                             // item 5: GPS health 0-5 (0 indoors)
   std::array<int16_t, 3> magnetometer{};                   // item 6
   // item 7: remote control, each in -10000..10000 (roll, pitch, yaw, throttle), mode: F = 8000,
-  // P = 0 (A = -8000), gear: up -10000 / down -4545.
+  // A = 0, P = -8000 (DJI OSDK), gear: up -10000 / down -4545.
   int16_t rc_roll = 0, rc_pitch = 0, rc_yaw = 0, rc_throttle = 0, rc_mode = 8000, rc_gear = -4545;
   std::array<float, 3> gimbal{};                           // item 8: unused on this vehicle
   uint8_t gimbal_flags = 0;

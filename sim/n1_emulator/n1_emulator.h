@@ -49,8 +49,10 @@
 namespace kestrel::sim {
 
 struct N1EmulatorOptions {
-  uint32_t app_id = 1000001;      // the app id activation accepts
-  std::string app_key_hex;        // 64 hex digits; needed when encryption = true
+  // The app id activation accepts and its AES key: by default those of the paper's vehicle
+  // (../shared/data/calib/zr300_raven/dji_interface_params.yaml), as kestreld's defaults.
+  uint32_t app_id = 1040678;
+  std::string app_key_hex = "a41335b074411eb3408029cd0955324df2d3b84e5c0d80ed8344ae5c34e05cb2";
   bool encryption = false;        // accept (and answer) AES-256 frames after activation
   uint32_t firmware_version = n1::kM100FirmwareVersion;  // 3.1.10.0
   std::string serial_number = "KSIM-M100-0001";

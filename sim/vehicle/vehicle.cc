@@ -11,7 +11,7 @@ constexpr double kEarthRadiusM = 6378137.0;
 // Earth's field in NED [mG] (central Europe, ~48 uT); the magnetometer item reports mG counts
 // (an inference: DJI does not document the unit).
 const Eigen::Vector3d kMagField_n_mG(215.0, 0.0, 430.0);
-constexpr int16_t kRcModeF = 8000, kRcModeP = 0, kRcModeA = -8000, kRcGearDown = -4545;
+constexpr int16_t kRcModeF = 8000, kRcModeA = 0, kRcModeP = -8000, kRcGearDown = -4545;
 constexpr double kRcFullScale = 10000.0;
 constexpr uint8_t kVelocityHealthOk = 1, kGpsHealthGood = 4, kGpsHealthNone = 0;
 constexpr uint8_t kDeviceRemote = 0, kDeviceOnboard = 2;

@@ -311,7 +311,7 @@ TEST_F(N1DriverTest, VelocitySetpointUsesTheGroundFrameFlag) {
   driver->set_velocity_setpoint({1.0, 1.0, 1.0, 0.0});
   run_for(20 * kMs);
   EXPECT_FLOAT_EQ(peer.movement_commands().back().y, -1.0f);
-  EXPECT_FLOAT_EQ(peer.movement_commands().back().z, -1.0f);
+  EXPECT_FLOAT_EQ(peer.movement_commands().back().z, 1.0f);  // vertical commands are up-positive
 }
 
 TEST_F(N1DriverTest, NoSetpointsWithoutControl) {
@@ -463,7 +463,9 @@ TEST_F(N1DriverTest, LinkHealthWithGarbageAndGaps) {
   EXPECT_GE(driver->telemetry().sequence - seq0, 50u + 5u - skipped - 1u);
   EXPECT_EQ(driver->link_state(), LinkState::kStreaming);
   EXPECT_EQ(driver->authority_state(), AuthorityState::kInControl);
-  EXPECT_GE(h.broadcast_rate_hz, 47.0);
+  // 50 slots per second less 3 skipped and 1 corrupt frame in the last second: 46 valid per
+  // second, as the mean inter-arrival rate over the window.
+  EXPECT_NEAR(h.broadcast_rate_hz, 46.0, 1.0);
   EXPECT_LE(h.last_broadcast_age_ns, 20 * kMs);
   EXPECT_GT(h.rx_bytes, 0u);
   EXPECT_GT(h.tx_bytes, 0u);

@@ -118,14 +118,14 @@ TEST(Setpoint, VelocityInTheGroundFrameNed) {
   VelocitySetpoint sp;
   sp.vx_w_mps = 1.0;   // north
   sp.vy_w_mps = 2.0;   // west -> east -2
-  sp.vz_w_mps = 0.5;   // up -> down -0.5
+  sp.vz_w_mps = 0.5;   // up -> +0.5 (vertical commands are up-positive)
   sp.yaw_rate_radps = 0.1;
   ClampFlags clamped;
   MovementCommand cmd = velocity_command(sp, options, &clamped);
   EXPECT_EQ(cmd.flag, 0x48);
   EXPECT_FLOAT_EQ(cmd.x, 1.0f);
   EXPECT_FLOAT_EQ(cmd.y, -2.0f);
-  EXPECT_FLOAT_EQ(cmd.z, -0.5f);
+  EXPECT_FLOAT_EQ(cmd.z, 0.5f);
   EXPECT_NEAR(cmd.yaw, -0.1 * 180.0 / std::numbers::pi, 1e-5);
   EXPECT_FALSE(clamped.any());
 
@@ -137,7 +137,7 @@ TEST(Setpoint, VelocityInTheGroundFrameNed) {
   cmd = velocity_command(sp, options, &clamped);
   EXPECT_NEAR(cmd.x, 6.0f, 1e-5);
   EXPECT_NEAR(cmd.y, 8.0f, 1e-5);
-  EXPECT_FLOAT_EQ(cmd.z, -4.0f);
+  EXPECT_FLOAT_EQ(cmd.z, 4.0f);
   EXPECT_TRUE(clamped.horizontal_speed && clamped.vertical_speed);
 }
 

@@ -210,11 +210,11 @@ TEST(KestrelSim, RealTimeBroadcastsAt50HzAndTheModeSwitchFlips) {
   const auto reply = control.request("mode P");
   EXPECT_EQ(reply.value("ok", false), true) << reply.dump();
   EXPECT_EQ(reply.value("mode_switch", ""), "P");
-  // THEN the remote-control item reports mode P (0) and status agrees
+  // THEN the remote-control item reports mode P (-8000) and status agrees
   serial.frames.clear();
   while (serial.broadcasts().size() < 5 && std::chrono::steady_clock::now() < deadline) serial.wait_and_read(100);
   ASSERT_FALSE(serial.broadcasts().empty());
-  EXPECT_EQ(serial.broadcasts().back().remote_control->mode, 0);
+  EXPECT_EQ(serial.broadcasts().back().remote_control->mode, -8000);
   const auto status = control.request("status");
   EXPECT_EQ(status.value("mode_switch", ""), "P");
   EXPECT_EQ(status.value("vehicle", ""), "apptest");

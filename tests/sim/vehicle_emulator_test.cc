@@ -122,7 +122,7 @@ TEST(VehicleBehindEmulator, RollStepThroughTheProtocolFollowsTheSecondOrderModel
   EXPECT_EQ(bench.authority_lost_pushes, 1);
   EXPECT_FALSE(bench.vehicle.onboard_in_control());
   EXPECT_GT(bench.emulator.counters().setpoints_ignored, 0u);
-  EXPECT_EQ(bench.broadcasts.back().remote_control->mode, 0);
+  EXPECT_EQ(bench.broadcasts.back().remote_control->mode, -8000);  // P
   EXPECT_EQ(bench.broadcasts.back().control_info->device, 0);
   // Braking (rolling left, against the motion, up to the velocity loop's 25 deg), not following.
   EXPECT_LT(bench.vehicle.truth().v_w_b_mps.norm(), speed_before - 2.0);

@@ -359,7 +359,7 @@ TEST(SimVehicle, ModeSwitchDecidesAuthority) {
   // Onboard setpoints are ignored now: sticks centred in P = hover.
   stream(v, kFlagAttitudeThrustYawRateBody, 20.f, 0.f, 60.f, 0.f, 5.0);
   EXPECT_EQ(v.telemetry().control_device, 0);
-  EXPECT_EQ(v.telemetry().rc_mode, 0);
+  EXPECT_EQ(v.telemetry().rc_mode, -8000);  // P
   EXPECT_LT(v.truth().v_w_b_mps.norm(), 0.01);
   EXPECT_NEAR(v.truth().p_w_b_m.z(), 1.2, 0.02);
   // The pilot flies forward with the pitch stick.
