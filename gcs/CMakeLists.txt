@@ -1,3 +1,4 @@
 # gcs/: kestrel, the terminal ground station.
 kestrel_optional_subdirectory(client)
+kestrel_optional_subdirectory(recorder)
 kestrel_optional_subdirectory(app)

@@ -1,12 +1,16 @@
 // kestrel: the terminal ground station. Thin: parses the command line and calls kestrel_gcs_client.
 //   kestrel status | sim | takeoff | land | hold | demo   (each with --help and --json)
+//   kestrel record OUT.mcap | log recover IN OUT | log info FILE
 #include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <sstream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -14,6 +18,7 @@
 #include "common/dds/error.h"
 #include "common/dds/names.h"
 #include "common/dds/participant.h"
+#include "common/log/mcap_reader.h"
 #include "common/msgs/topics.h"
 #include "gcs/client/command.h"
 #include "gcs/client/demo.h"
@@ -22,6 +27,8 @@
 #include "gcs/client/names.h"
 #include "gcs/client/sim_runner.h"
 #include "gcs/client/status.h"
+#include "gcs/recorder/log_info.h"
+#include "gcs/recorder/recorder.h"
 
 namespace {
 
@@ -224,6 +231,115 @@ int cmd_demo(DemoArgs a) {
   return r.exit_code;
 }
 
+// ---------------------------------------------------------------- record
+struct RecordArgs {
+  std::string out;
+  std::string vehicle;  // "" = every vehicle
+  double duration_s = 0;
+  std::vector<std::string> config_files;
+  bool json = false;
+};
+
+int cmd_record(const RecordArgs& a) {
+  if (!a.vehicle.empty()) {
+    if (auto rc = check_vehicle(a.vehicle)) return *rc;
+  }
+  if (!(a.duration_s >= 0)) return usage_error("--duration must be >= 0");
+  RecorderOptions options;
+  options.vehicle = a.vehicle;
+  for (const std::string& f : a.config_files) {
+    std::ifstream in(f, std::ios::binary);
+    if (!in) return usage_error("--config " + f + ": cannot read the file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    options.config[std::filesystem::path(f).filename().string()] = text.str();
+  }
+  dds::Participant participant;
+  Recorder recorder(participant, options);
+  recorder.open(a.out);
+  if (!a.json) {
+    std::fprintf(stderr, "kestrel record: recording %s to %s%s; Ctrl-C stops\n",
+                 a.vehicle.empty() ? "every vehicle" : ("vehicle " + a.vehicle).c_str(),
+                 a.out.c_str(),
+                 a.duration_s > 0 ? (" for " + std::to_string(a.duration_s) + " s").c_str() : "");
+  }
+  const double start = steady_s();
+  while (!interrupted()) {
+    if (a.duration_s > 0 && steady_s() - start >= a.duration_s) break;
+    recorder.spin_once(100'000'000);
+  }
+  const RecordingSummary s = recorder.close();
+  if (a.json) {
+    std::cout << to_json(s).dump() << std::endl;
+  } else {
+    std::cout << format_summary(s) << std::flush;
+  }
+  if (s.messages == 0) {
+    std::fprintf(stderr, "kestrel record: no message received (DDS domain %u)\n",
+                 participant.domain_id());
+    return kExitTimeout;
+  }
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------- log
+struct LogArgs {
+  std::string in;
+  std::string out;
+  bool json = false;
+};
+
+int cmd_log_recover(const LogArgs& a) {
+  if (std::filesystem::absolute(a.in) == std::filesystem::absolute(a.out)) {
+    return usage_error("log recover: IN and OUT must be different files");
+  }
+  const log::RecoverReport r = log::recover(a.in, a.out);
+  if (r.valid_bytes <= log::mcap::kMagic.size()) {
+    std::fprintf(stderr, "kestrel log recover: %s is not an MCAP file (%s); nothing recovered\n",
+                 a.in.c_str(), r.stop_error ? r.stop_error->message().c_str() : "no Header");
+    std::error_code ec;
+    std::filesystem::remove(a.out, ec);
+    return kExitFailure;
+  }
+  if (a.json) {
+    nlohmann::json skipped = nlohmann::json::array();
+    for (const auto& e : r.skipped) skipped.push_back(e.message());
+    nlohmann::json j = {{"input", a.in},
+                        {"output", a.out},
+                        {"input_bytes", r.input_bytes},
+                        {"valid_bytes", r.valid_bytes},
+                        {"input_complete", r.input_complete},
+                        {"messages", r.messages},
+                        {"chunks", r.chunks},
+                        {"damaged_chunks", r.damaged_chunks},
+                        {"schemas", r.schemas},
+                        {"channels", r.channels},
+                        {"attachments", r.attachments},
+                        {"metadata", r.metadata},
+                        {"skipped", skipped}};
+    j["stop_error"] = r.stop_error ? nlohmann::json(r.stop_error->message()) : nlohmann::json();
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::cout << a.in << " -> " << a.out << ": " << r.summary() << std::endl;
+  }
+  return kExitOk;
+}
+
+int cmd_log_info(const LogArgs& a) {
+  const LogInfo info = inspect_log(a.in);
+  if (!info.is_mcap) {
+    std::fprintf(stderr, "kestrel log info: %s is not an MCAP file: %s\n", a.in.c_str(),
+                 info.stream_error.c_str());
+    return kExitFailure;
+  }
+  if (a.json) {
+    std::cout << to_json(info).dump() << std::endl;
+  } else {
+    std::cout << format_log_info(info) << std::flush;
+  }
+  return kExitOk;
+}
+
 void add_vehicle(CLI::App* app, std::string& vehicle, const std::string& help) {
   app->add_option("--vehicle", vehicle, help);
 }
@@ -313,6 +429,52 @@ int main(int argc, char** argv) {
   demo_cmd->add_flag("--json", demo.json, "Summary as one JSON object (no progress lines)");
   demo_cmd->footer(kExitCodeHelp);
 
+  RecordArgs record;
+  CLI::App* record_cmd = app.add_subcommand(
+      "record",
+      "Record telemetry to an MCAP file (ROS 2 profile: CDR straight from DDS, .msg schemas, zstd "
+      "chunks of ~1 s) until Ctrl-C or --duration");
+  record_cmd->add_option("OUT", record.out, "Output file (.mcap), created or truncated")
+      ->required();
+  record_cmd->add_option("--vehicle", record.vehicle,
+                         "Only this vehicle (default: every vehicle seen, also those appearing later)");
+  record_cmd->add_option("--duration", record.duration_s, "Seconds to record (0 = until Ctrl-C)")
+      ->capture_default_str();
+  record_cmd->add_option("--config", record.config_files,
+                         "Configuration / calibration file to store in the log (repeatable)")
+      ->check(CLI::ExistingFile);
+  record_cmd->add_flag("--json", record.json,
+                       "Summary as one JSON object (per-topic message counts) at the end");
+  record_cmd->footer(
+      "Ctrl-C (or SIGTERM) stops the recording and closes the file cleanly; the message count per "
+      "topic is printed at the end. A recorder killed harder (kill -9, crash) loses at most the "
+      "last ~1 s chunk: `kestrel log recover` makes the rest readable.\n"
+      "Exit status 3 when no message was received.\n\n" +
+      std::string(kExitCodeHelp));
+
+  CLI::App* log_cmd = app.add_subcommand("log", "Inspect and repair MCAP logs");
+  log_cmd->require_subcommand(1);
+  log_cmd->footer(kExitCodeHelp);
+  LogArgs recover_args;
+  CLI::App* recover_cmd = log_cmd->add_subcommand(
+      "recover",
+      "Rebuild a complete, indexed MCAP file from a truncated or crashed one (everything in "
+      "complete chunks is kept)");
+  recover_cmd->add_option("IN", recover_args.in, "Damaged input file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  recover_cmd->add_option("OUT", recover_args.out, "Output file, created or truncated")->required();
+  recover_cmd->add_flag("--json", recover_args.json, "Report as one JSON object");
+  recover_cmd->footer(kExitCodeHelp);
+  LogArgs info_args;
+  CLI::App* info_cmd = log_cmd->add_subcommand(
+      "info",
+      "Channels, schemas, message counts, time range, metadata and attachments of an MCAP file "
+      "(from its summary, or by streaming it when the summary is missing)");
+  info_cmd->add_option("FILE", info_args.in, "MCAP file")->required()->check(CLI::ExistingFile);
+  info_cmd->add_flag("--json", info_args.json, "As one JSON object");
+  info_cmd->footer(kExitCodeHelp);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -335,6 +497,9 @@ int main(int argc, char** argv) {
     if (hold_cmd->parsed())
       return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_HOLD, hold);
     if (demo_cmd->parsed()) return cmd_demo(demo);
+    if (record_cmd->parsed()) return cmd_record(record);
+    if (recover_cmd->parsed()) return cmd_log_recover(recover_args);
+    if (info_cmd->parsed()) return cmd_log_info(info_args);
   } catch (const std::invalid_argument& e) {
     return usage_error(e.what());
   } catch (const std::exception& e) {
