@@ -157,6 +157,8 @@ struct MovementFlag {
 };
 /// The paper's flag: roll/pitch angle, vertical thrust, yaw rate, body frame, not stable.
 inline constexpr uint8_t kFlagAngleThrustYawRateBody = 0x2A;
+/// Hold-like commands: horizontal velocity, vertical velocity, yaw rate, ground frame.
+inline constexpr uint8_t kFlagVelocityYawRateGround = 0x48;
 
 /// Documented limits of movement control (n1-protocol.md, "Limits and preconditions"). The codec
 /// does not clamp; the driver does (and the simulated vehicle may model the autopilot's own limits).

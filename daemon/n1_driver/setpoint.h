@@ -13,24 +13,16 @@
 
 #include <cstdint>
 
+#include "common/n1/commands.h"
 #include "daemon/n1_driver/n1_driver_options.h"
 
 namespace kestrel::daemon {
 
-// Movement-control flag bits (n1-protocol.md, "Movement-control flag byte").
-inline constexpr uint8_t kFlagHorizontalAngle = 0x00;
-inline constexpr uint8_t kFlagHorizontalVelocity = 0x40;
-inline constexpr uint8_t kFlagVerticalVelocity = 0x00;
-inline constexpr uint8_t kFlagVerticalThrust = 0x20;
-inline constexpr uint8_t kFlagYawRate = 0x08;
-inline constexpr uint8_t kFlagFrameGround = 0x00;
-inline constexpr uint8_t kFlagFrameBody = 0x02;
+// Movement-control flags of the driver (the bit layout lives in the codec, n1::MovementFlag).
 /// The paper's controller: roll/pitch angle, vertical thrust, yaw rate, body frame.
-inline constexpr uint8_t kFlagAttitudeThrust =
-    kFlagHorizontalAngle | kFlagVerticalThrust | kFlagYawRate | kFlagFrameBody;  // 0x2A
+inline constexpr uint8_t kFlagAttitudeThrust = n1::kFlagAngleThrustYawRateBody;  // 0x2A
 /// Hold-like commands: horizontal and vertical velocity, yaw rate, ground (NED) frame.
-inline constexpr uint8_t kFlagVelocityGround =
-    kFlagHorizontalVelocity | kFlagVerticalVelocity | kFlagYawRate | kFlagFrameGround;  // 0x48
+inline constexpr uint8_t kFlagVelocityGround = n1::kFlagVelocityYawRateGround;  // 0x48
 
 /// The controller's output, paper body frame FLU.
 struct AttitudeThrustSetpoint {

@@ -38,6 +38,8 @@
 #include <cstdint>
 #include <string>
 
+#include "common/n1/commands.h"
+
 #include "sim/n1_emulator/autopilot_port.h"
 #include "sim/vehicle/dynamics.h"
 #include "sim/vehicle/scenario.h"
@@ -54,14 +56,14 @@ enum class FlightStatus : uint8_t {
   kStandby = 1, kTakeOff = 2, kInAir = 3, kLanding = 4, kFinishLanding = 5
 };
 
-/// Limits of the protocol doc.
+/// Limits of the protocol doc (the codec's constants, common/n1/commands.h).
 struct N1Limits {
-  static constexpr double kMaxAngleDeg = 30.0;
-  static constexpr double kMaxYawRateDegps = 100.0;
-  static constexpr double kMinThrustPct = 10.0;
-  static constexpr double kMaxThrustPct = 100.0;
-  static constexpr double kMaxVerticalVelocityMps = 4.0;
-  static constexpr double kMaxHorizontalVelocityMps = 10.0;
+  static constexpr double kMaxAngleDeg = n1::kMaxRollPitchDeg;
+  static constexpr double kMaxYawRateDegps = n1::kMaxYawRateDegps;
+  static constexpr double kMinThrustPct = n1::kMinThrustPct;
+  static constexpr double kMaxThrustPct = n1::kMaxThrustPct;
+  static constexpr double kMaxVerticalVelocityMps = n1::kMaxVerticalVelocityMps;
+  static constexpr double kMaxHorizontalVelocityMps = n1::kMaxHorizontalVelocityMps;
 };
 
 class N1FlightController {
