@@ -24,6 +24,7 @@
 #include "gcs/client/demo.h"
 #include "gcs/client/exit_codes.h"
 #include "gcs/client/interrupt.h"
+#include "gcs/client/mission_cli.h"
 #include "gcs/client/names.h"
 #include "gcs/client/sim_runner.h"
 #include "gcs/client/status.h"
@@ -429,6 +430,8 @@ int main(int argc, char** argv) {
   demo_cmd->add_flag("--json", demo.json, "Summary as one JSON object (no progress lines)");
   demo_cmd->footer(kExitCodeHelp);
 
+  MissionCommands mission(app);  // mission validate | plan | import-plan
+
   RecordArgs record;
   CLI::App* record_cmd = app.add_subcommand(
       "record",
@@ -500,6 +503,7 @@ int main(int argc, char** argv) {
     if (record_cmd->parsed()) return cmd_record(record);
     if (recover_cmd->parsed()) return cmd_log_recover(recover_args);
     if (info_cmd->parsed()) return cmd_log_info(info_args);
+    if (auto rc = mission.run()) return *rc;
   } catch (const std::invalid_argument& e) {
     return usage_error(e.what());
   } catch (const std::exception& e) {
