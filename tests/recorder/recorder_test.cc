@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -316,6 +317,27 @@ TEST_F(RecorderTest, KilledRecorderIsRecovered) {
   for (const auto& ch : info["channels"]) {
     EXPECT_EQ(ch["messages"].get<uint64_t>(), counts.by_topic.at(ch["topic"].get<std::string>()));
   }
+}
+
+// GIVEN a vehicle publishing telemetry
+// WHEN `kestrel record` runs without --vehicle
+// THEN it discovers the vehicle on the domain and records its topics, naming it in the summary.
+TEST_F(RecorderTest, WithoutVehicleRecordsEveryVehicleDiscovered) {
+  const fs::path out = dir_ / "all.mcap";
+  auto [stdout_text, code] =
+      run_capture(kKestrel + " record " + out.string() + " --duration 2 --json 2>/dev/null");
+  ASSERT_EQ(code, gcs::kExitOk) << stdout_text;
+  const auto summary = nlohmann::json::parse(stdout_text);
+  const auto vehicles = summary["vehicles"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(vehicles.begin(), vehicles.end(), vehicle_), vehicles.end())
+      << summary.dump();
+  log::FileSource source(out);
+  log::IndexedReader reader;
+  ASSERT_TRUE(reader.open(source)) << reader.error()->message();
+  const Counts counts = read_counts(reader);
+  ASSERT_TRUE(counts.by_topic.contains(topic(msgs::topics::kAutopilotState)));
+  EXPECT_GE(counts.by_topic.at(topic(msgs::topics::kAutopilotState)), 50u);
+  EXPECT_GE(counts.by_topic.at(topic(msgs::topics::kStatus)), 1u);
 }
 
 // Bad input gives a clear error and the documented exit codes; nothing crashes.
