@@ -6,28 +6,13 @@
 
 #include "common/n1/aes.h"
 #include "common/n1/broadcast.h"
+#include "common/n1/example_broadcast.h"
 #include "common/n1/commands.h"
 #include "common/n1/frame.h"
 
 namespace kestrel::n1 {
 namespace {
 
-Broadcast full_broadcast() {
-  Broadcast b;
-  b.time = TimeItem{123456, 987654321, 1};
-  b.attitude = QuaternionItem{0.9f, 0.1f, -0.2f, 0.3f};
-  b.acceleration = Vector3fItem{0.1f, -0.2f, -9.81f};
-  b.velocity = VelocityItem{1.0f, -2.0f, 0.5f, 1};
-  b.angular_rate_radps = Vector3fItem{0.01f, -0.02f, 0.3f};
-  b.position = PositionItem{0.8267, 0.1491, 420.5f, 2.25f, 4};
-  b.magnetometer = MagnetometerItem{-120, 340, -560};
-  b.remote_control = RemoteControlItem{100, -200, 300, -10000, kRcModeF, -4545};
-  b.gimbal = GimbalItem{1.0f, -2.0f, 3.0f, 7};
-  b.flight_status = 3;
-  b.battery_pct = 87;
-  b.control_info = ControlInfoItem{12, kControlDeviceOnboard};
-  return b;
-}
 
 void BM_EncodeMovementControl(benchmark::State& state) {
   std::array<uint8_t, kMaxFrameLen> out;
@@ -57,7 +42,7 @@ void BM_DecodeMovementControl(benchmark::State& state) {
 BENCHMARK(BM_DecodeMovementControl);
 
 void BM_EncodeFullBroadcast(benchmark::State& state) {
-  const Broadcast b = full_broadcast();
+  const Broadcast b = example_full_broadcast();
   std::array<uint8_t, kMaxFrameLen> out;
   DataBuffer data;
   for (auto _ : state) {
@@ -73,7 +58,7 @@ BENCHMARK(BM_EncodeFullBroadcast);
 
 void BM_DecodeFullBroadcast(benchmark::State& state) {
   DataBuffer data;
-  encode(full_broadcast(), BroadcastLayout::kM100, data);
+  encode(example_full_broadcast(), BroadcastLayout::kM100, data);
   const Bytes frame = *encode_frame(FrameParams{}, data.bytes());
   for (auto _ : state) {
     auto f = decode_frame(frame);
@@ -92,7 +77,7 @@ void BM_StreamDecodeMixed(benchmark::State& state) {
   Bytes stream;
   size_t valid = 0;
   DataBuffer bc, mc;
-  encode(full_broadcast(), BroadcastLayout::kM100, bc);
+  encode(example_full_broadcast(), BroadcastLayout::kM100, bc);
   encode(MovementControl{0x2A, 1.0f, 2.0f, 40.0f, 0.0f}, mc);
   for (uint16_t i = 0; i < 1000; ++i) {
     Bytes f = *encode_frame(FrameParams{0, false, i}, (i % 2 ? bc : mc).bytes());

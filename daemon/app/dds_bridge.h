@@ -18,8 +18,6 @@ struct DaemonHealth {
   std::string port;
   std::string controller_state;
   std::string estimator_state = "none";  // no visual-inertial estimator in this build yet
-  uint64_t serial_tx_dropped = 0;
-  double loop_period_p99_ms = 0.0;
 };
 
 class DdsBridge {

@@ -1,6 +1,7 @@
 #include "daemon/supervisor/supervisor.h"
 
 #include <cmath>
+#include <cstdio>
 #include <utility>
 
 #include "common/time/clock.h"
@@ -128,6 +129,19 @@ void Supervisor::submit(const CommandRequest& r, int64_t now_ns) {
         reply(r, CommandState::kRejected, "already in the air", now_ns);
         return;
       }
+      // NaN asks for the default. The autopilot's task climbs to its own height; reaching another
+      // one needs the position controller, so say so instead of silently flying elsewhere.
+      if (!std::isnan(r.target_height_m) &&
+          !(std::abs(r.target_height_m - options_.takeoff_height_m) <=
+            options_.takeoff_height_tolerance_m)) {
+        char why[160];
+        std::snprintf(why, sizeof why,
+                      "take-off height %.2f m: the autopilot's take-off task climbs to %.2f m; "
+                      "other heights need the position controller (not in this build)",
+                      r.target_height_m, options_.takeoff_height_m);
+        reply(r, CommandState::kRejected, why, now_ns);
+        return;
+      }
       break;
     case CommandKind::kLand:
     case CommandKind::kGoHome:
@@ -181,7 +195,7 @@ void Supervisor::start(const CommandRequest& r, int64_t now_ns) {
   driver_.clear_setpoint();
   task_result_.reset();
   ++task_epoch_;
-  running_ = Running{r, now_ns, false, false, false, 0.0};
+  running_ = Running{r, now_ns, false, false, 0.0};
   switch (r.kind) {
     case CommandKind::kTakeOff: activity_ = Activity::kTakingOff; break;
     case CommandKind::kLand: activity_ = Activity::kLanding; break;

@@ -59,6 +59,7 @@ struct CommandReply {
 
 struct SupervisorOptions {
   double takeoff_height_m = 1.2;        // the N1 take-off task's height (M100: about 1.2 m)
+  double takeoff_height_tolerance_m = 0.2;  // requested heights this close to it are accepted
   double airborne_height_m = 0.8;       // take-off counts as done above this and in air
   int64_t authority_wait_ns = 5'000'000'000;  // a command that needs control waits this long
   int64_t takeoff_timeout_ns = 20'000'000'000;
@@ -91,7 +92,6 @@ class Supervisor {
     int64_t started_ns = 0;
     bool task_sent = false;
     bool task_started = false;
-    bool seen_airborne = false;
     double duration_s = 0.0;
   };
   void reply(const CommandRequest& r, CommandState s, std::string reason, int64_t now_ns);

@@ -244,6 +244,15 @@ class HilLockstep : public ::testing::Test {
 //      (T - m g) / m says.
 TEST_F(HilLockstep, AttitudeAndThrustStepsAnswerAsTheConfiguredModelPredicts) {
   ASSERT_TRUE(wait_ready(30 * kNsPerS)) << "logs: " << runner_->run_dir();
+  // The autopilot's task climbs to its own height: another height is refused, with the reason.
+  {
+    gcs::CommandRequest r;
+    r.kind = kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF;
+    r.target_height_m = 3.0;
+    auto refused = commands_->run(r, /*until_done=*/true, 30 * kNsPerS);
+    EXPECT_EQ(refused.outcome, gcs::CommandOutcome::kRejected);
+    EXPECT_NE(refused.reason.find("position controller"), std::string::npos) << refused.reason;
+  }
   auto takeoff = command(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF);
   ASSERT_EQ(takeoff.outcome, gcs::CommandOutcome::kDone) << takeoff.reason << " logs: " << runner_->run_dir();
 

@@ -2,28 +2,13 @@
 #include <gtest/gtest.h>
 
 #include "common/n1/broadcast.h"
+#include "common/n1/example_broadcast.h"
 #include "common/n1/commands.h"
 #include "common/n1/frame.h"
 
 namespace kestrel::n1 {
 namespace {
 
-Broadcast full_broadcast() {
-  Broadcast b;
-  b.time = TimeItem{123456, 987654321, 1};
-  b.attitude = QuaternionItem{0.9f, 0.1f, -0.2f, 0.3f};
-  b.acceleration = Vector3fItem{0.1f, -0.2f, -9.81f};
-  b.velocity = VelocityItem{1.0f, -2.0f, 0.5f, 1};
-  b.angular_rate_radps = Vector3fItem{0.01f, -0.02f, 0.3f};
-  b.position = PositionItem{0.8267, 0.1491, 420.5f, 2.25f, 4};
-  b.magnetometer = MagnetometerItem{-120, 340, -560};
-  b.remote_control = RemoteControlItem{100, -200, 300, -10000, kRcModeF, -4545};
-  b.gimbal = GimbalItem{1.0f, -2.0f, 3.0f, 7};
-  b.flight_status = 3;
-  b.battery_pct = 87;
-  b.control_info = ControlInfoItem{12, kControlDeviceOnboard};
-  return b;
-}
 
 // What survives the older layout: no time ns/sync, no gimbal flags, no control mode.
 Broadcast pre31_view(Broadcast b) {
@@ -35,7 +20,7 @@ Broadcast pre31_view(Broadcast b) {
 
 TEST(N1Broadcast, FullM100FrameIs142Bytes) {
   DataBuffer data;
-  ASSERT_TRUE(encode(full_broadcast(), BroadcastLayout::kM100, data));
+  ASSERT_TRUE(encode(example_full_broadcast(), BroadcastLayout::kM100, data));
   EXPECT_EQ(data.size(), 126u);
   EXPECT_EQ(broadcast_data_len(kBroadcastAllItems, BroadcastLayout::kM100), 126u);
   auto frame = encode_frame(FrameParams{}, data.bytes());
@@ -54,7 +39,7 @@ TEST(N1Broadcast, ItemSizes) {
 }
 
 TEST(N1Broadcast, EverySubsetRoundTripsInBothLayouts) {
-  const Broadcast full = full_broadcast();
+  const Broadcast full = example_full_broadcast();
   for (BroadcastLayout layout : {BroadcastLayout::kM100, BroadcastLayout::kM100Pre31}) {
     for (uint32_t mask = 0; mask <= kBroadcastAllItems; ++mask) {
       Broadcast b = full;
@@ -78,7 +63,7 @@ TEST(N1Broadcast, EverySubsetRoundTripsInBothLayouts) {
 
 TEST(N1Broadcast, WrongLengthsAreClearErrors) {
   DataBuffer data;
-  ASSERT_TRUE(encode(full_broadcast(), BroadcastLayout::kM100, data));
+  ASSERT_TRUE(encode(example_full_broadcast(), BroadcastLayout::kM100, data));
   Bytes bytes = data.to_vector();
   bytes.pop_back();
   auto d = decode_broadcast(bytes, BroadcastLayout::kM100);
