@@ -126,10 +126,11 @@ std::string handle_control_command(const std::string& line, SimVehicle& vehicle,
     return nlohmann::json{{"ok", true},
                           {"commands", {"status", "mode F|P|A", "wind none|calm|fan|outdoor",
                                         "rc ROLL PITCH YAW THROTTLE", "config", "quit", "help",
-                                        "fault KIND key=value ... | fault list (sim/faults/fault.h)"}}}
+                                        "fault KIND key=value ... | fault list (sim/faults/fault.h)",
+                                        "pilot excite [key=value ...] | pilot stop | pilot status (sim/pilot/pilot.h)"}}}
         .dump();
   }
-  return error("unknown command '" + cmd + "' (status, mode, wind, rc, config, quit, help)");
+  return error("unknown command '" + cmd + "' (status, mode, wind, rc, config, fault, pilot, quit, help)");
 }
 
 }  // namespace kestrel::sim

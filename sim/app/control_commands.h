@@ -8,6 +8,8 @@
 //   quit                        stops the simulator
 //   fault KIND key=value ...    injects a fault now (sim/faults/fault.h; handled by kestrel-sim's
 //   fault list                  main with its FaultInjector), or lists them
+//   pilot excite [key=value ...] the simulated pilot flies the identification excitation on the
+//   pilot stop | pilot status   sticks in A (sim/pilot/pilot.h; handled by kestrel-sim's main)
 //   help                        lists the commands
 // Errors: {"ok": false, "error": "..."}.
 #pragma once

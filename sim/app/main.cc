@@ -24,6 +24,7 @@
 #include "sim/app/control_server.h"
 #include "sim/app/pty_link.h"
 #include "sim/faults/fault_injector.h"
+#include "sim/pilot/pilot.h"
 #include "sim/n1_emulator/n1_emulator.h"
 #include "sim/truth/truth_of_vehicle.h"
 #include "sim/vehicle/scenario.h"
@@ -152,6 +153,7 @@ int run(const Options& opt) {
     zr300->set_filter(&faults);
   }
 
+  sim::SimPilot pilot;  // the remote's simulated pilot (control socket: pilot excite)
   sim::SimRunInfo info;
   info.vehicle = opt.vehicle;
   info.pty_path = pty.slave_path();
@@ -159,6 +161,7 @@ int run(const Options& opt) {
   info.clock = lockstep ? "lockstep" : "realtime";
   info.lockstep_path = opt.lockstep;
   auto handler = [&](const std::string& line) {
+    if (line.rfind("pilot", 0) == 0) return sim::handle_pilot_command(line, pilot, vehicle.truth());
     if (line.rfind("fault", 0) == 0) {
       return sim::handle_fault_command(line, faults, time::to_s(vehicle.now_ns() - start_ns));
     }
@@ -219,6 +222,8 @@ int run(const Options& opt) {
   const int64_t end_ns = opt.duration_s > 0.0 ? start_ns + time::from_s(opt.duration_s) : INT64_MAX;
 
   while (!g_stop && !info.stop_requested && vehicle.now_ns() < end_ns) {
+    pilot.step(vehicle);
+    for (const std::string& note : pilot.take_notes()) std::cerr << "kestrel-sim: " << note << std::endl;
     vehicle.step();
     faults.step(vehicle.now_ns(), vehicle);
     for (const std::string& note : faults.take_notes()) std::cerr << "kestrel-sim: " << note << std::endl;

@@ -80,6 +80,8 @@ n1:
   remote:
     stick_max_velocity_mps: 5.0
     stick_max_climb_mps: 3.0
+    stick_full_attitude_deg: 30.0    # remote in A: full stick = this attitude (hidden stick scale)
+    stick_full_yaw_rate_degps: 100.0 # and this yaw rate
   gps:
     available: false             # indoors: go home lands where it is
     home_latitude_deg: 47.3769

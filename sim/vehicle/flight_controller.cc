@@ -272,12 +272,12 @@ ActuatorInput N1FlightController::remote(double dt_s, const RigidBodyState& s, b
   const double throttle = dead_zone(sticks_.throttle, 0.0, dz);
   VelocityRequest r;
   r.vz_up_mps = throttle * n1_.stick_max_climb_mps;
-  r.yaw_rate_flu_radps = -yaw * N1Limits::kMaxYawRateDegps * kDegToRad;
+  r.yaw_rate_flu_radps = -yaw * n1_.stick_full_yaw_rate_degps * kDegToRad;
   if (mode_switch_ == ModeSwitch::kA) {
     activity_ = "remote A";
     ActuatorInput u = velocity_loop(r, dt_s, s, resting, false);
-    u.roll_target_rad = roll * N1Limits::kMaxAngleDeg * kDegToRad;
-    u.pitch_target_rad = pitch * N1Limits::kMaxAngleDeg * kDegToRad;
+    u.roll_target_rad = roll * n1_.stick_full_attitude_deg * kDegToRad;
+    u.pitch_target_rad = pitch * n1_.stick_full_attitude_deg * kDegToRad;
     return u;
   }
   activity_ = mode_switch_ == ModeSwitch::kF ? "remote F" : "remote P";

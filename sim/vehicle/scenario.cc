@@ -143,6 +143,8 @@ void visit_n1(S& p, V& v) {
   v.section("remote", [&](V& s) {
     s.number("stick_max_velocity_mps", p.stick_max_velocity_mps, 0.1, 20.0);
     s.number("stick_max_climb_mps", p.stick_max_climb_mps, 0.1, 4.0);
+    s.number("stick_full_attitude_deg", p.stick_full_attitude_deg, 5.0, 45.0);
+    s.number("stick_full_yaw_rate_degps", p.stick_full_yaw_rate_degps, 10.0, 300.0);
   });
   v.section("gps", [&](V& s) {
     s.boolean("available", p.gps_available);

@@ -148,6 +148,10 @@ struct N1Params {
   double max_tilt_deg = 25.0;      // tilt limit of the N1's velocity loop
   double stick_max_velocity_mps = 5.0;   // remote in P/F: full stick horizontal speed
   double stick_max_climb_mps = 3.0;
+  // Remote in A: full stick commands this attitude and yaw rate (the N1's hidden stick scale;
+  // the protocol doc's nominal +-30 deg, +-100 deg/s; calib sysid identifies it from a log).
+  double stick_full_attitude_deg = 30.0;
+  double stick_full_yaw_rate_degps = 100.0;
   bool gps_available = false;  // indoors: no GPS, go home = land here
   double home_latitude_deg = 47.3769;
   double home_longitude_deg = 8.5417;

@@ -12,3 +12,10 @@ kestrel_test(kestrel_sim_app_test
   DEPS kestrel_n1 kestrel_time nlohmann_json::nlohmann_json
   TIMEOUT 120)
 add_dependencies(kestrel_sim_app_test kestrel-sim)
+
+if(TARGET kestrel_sysid)
+  kestrel_test(kestrel_sim_pilot_test
+    SOURCES pilot_test.cc
+    DEPS kestrel_sim_pilot kestrel_sysid kestrel_sim_vehicle nlohmann_json::nlohmann_json
+    LABELS calib)
+endif()
