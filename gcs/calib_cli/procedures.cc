@@ -17,6 +17,7 @@
 #include "gcs/client/command.h"
 #include "gcs/client/exit_codes.h"
 #include "gcs/client/interrupt.h"
+#include "gcs/client/sim_control.h"
 #include "gcs/client/status.h"
 
 namespace kestrel::gcs {
@@ -69,6 +70,7 @@ class Session {
     double battery_pct = NAN;
     std::string odometry_source, controller_state;
     std::int64_t odometry_age_ns = -1;
+    int mode_switch = 0;  // VehicleStatus MODE_SWITCH_*
   };
   // The vehicle's status (latched), waiting up to the timeout for one that knows the flight
   // status (a daemon that just started publishes before the first N1 broadcast).
@@ -86,6 +88,7 @@ class Session {
       v.odometry_source = std::string(dds::str(m.odometry_source));
       v.controller_state = std::string(dds::str(m.controller_state));
       v.odometry_age_ns = m.odometry_age_ns;
+      v.mode_switch = m.mode_switch;
       last = v;
       if (v.flight_status != kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_UNKNOWN &&
           v.odometry_source != "none") {
@@ -508,6 +511,113 @@ int run_excite(const ExciteArgs& args, std::ostream& out, std::ostream& err) {
   return s.finish(kExitOk);
 }
 
+namespace {
+const char* mode_switch_name(int m) {
+  switch (m) {
+    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_F: return "F";
+    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A: return "A";
+    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_P: return "P";
+    default: return "unknown";
+  }
+}
+}  // namespace
+
+int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& err) {
+  std::istringstream no_input;
+  Session s(args.common, "excite --remote", no_input, out, err);
+  const bool sim = args.sim_pilot;
+  s.say("kestrel calib excite --remote: the identification flight on the remote control, vehicle '" +
+        args.common.vehicle + "'.\n"
+        "What it does: watches the remote's mode switch and guides the manual flight whose log\n"
+        "`kestrel calib sysid` identifies the sticks' scale from (sticks in, attitude out).\n"
+        "What you do: record the flight (kestrel record -o STICKS.mcap); switch the remote to A\n"
+        "(sticks command attitude); on roll, pitch and yaw in turn fly doublets (0.3, 0.6 s, about a\n"
+        "quarter of full stick) and a " + fixed(args.chirp_s, 0) + " s chirp, correcting gently to stay in place;\n"
+        "switch back to F (kestreld takes control again). Ctrl-C: centre the sticks and switch to F.");
+  std::unique_ptr<SimControlClient> pilot;
+  if (sim) {
+    const std::string path = args.sim_control.empty() ? default_sim_control_path(args.common.vehicle) : args.sim_control;
+    pilot = std::make_unique<SimControlClient>(path, 2000);
+    if (!pilot->connected()) {
+      return s.fail("--sim-pilot: no kestrel-sim control socket at " + path +
+                    " (the simulated pilot exists only in the simulator)", kExitUsage);
+    }
+  }
+  s.step(1, "preconditions: flying, hovering, battery, estimator");
+  if (const std::string why = s.preconditions(nullptr); !why.empty()) {
+    return interrupted() ? s.interrupted_exit() : s.fail(why);
+  }
+  auto mode_now = [&]() -> int {
+    const auto st = s.status(1.0);
+    return st ? st->mode_switch : 0;
+  };
+  // Ctrl-C while the remote flies: the simulated pilot centres and switches back; a person is told.
+  auto interrupted_remote = [&]() {
+    reset_interrupted();
+    if (pilot) pilot->request("pilot stop");
+    s.say(pilot ? "\nInterrupted: the simulated pilot centred the sticks and switched back to F."
+                : "\nInterrupted: centre the sticks and switch the remote back to F; kestreld takes control again.");
+    s.result()["outcome"] = "interrupted";
+    return s.finish(kExitInterrupted);
+  };
+  s.step(2, "switch the remote to A");
+  if (pilot) {
+    std::ostringstream cmd;
+    cmd << "pilot excite axes=roll,pitch,yaw chirp_s=" << args.chirp_s << " amplitude=" << args.stick_amplitude
+        << " settle_s=" << args.settle_s;
+    const nlohmann::json r = pilot->request(cmd.str());
+    if (!r.value("ok", false)) return s.fail("the simulated pilot refused: " + r.value("error", r.dump()));
+    s.say("  the simulated pilot flies it (" + fixed(r.value("total_s", 0.0), 1) + " s)");
+  } else {
+    s.say("  waiting for the switch in A (" + fixed(args.remote_timeout_s, 0) + " s)");
+  }
+  const auto in_a_deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.common.timeout_s);
+  while (mode_now() != kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A) {
+    if (interrupted()) return interrupted_remote();
+    if (std::chrono::steady_clock::now() > in_a_deadline) {
+      if (pilot) pilot->request("pilot stop");
+      return s.fail("the remote did not switch to A within " + fixed(args.common.timeout_s, 0) + " s", kExitTimeout);
+    }
+  }
+  s.step(3, "fly the manoeuvres in A: roll, pitch, yaw (doublets, then the chirp)");
+  const auto a_since = std::chrono::steady_clock::now();
+  const auto deadline = a_since + std::chrono::duration<double>(args.remote_timeout_s);
+  auto last_report = a_since;
+  std::string last_axis;
+  int mode = kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A;
+  while ((mode = mode_now()) == kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A) {
+    if (interrupted()) return interrupted_remote();
+    if (std::chrono::steady_clock::now() > deadline) {
+      if (pilot) pilot->request("pilot stop");
+      return s.fail("still in A after " + fixed(args.remote_timeout_s, 0) + " s: switch back to F", kExitTimeout);
+    }
+    if (pilot && std::chrono::steady_clock::now() - last_report > std::chrono::seconds(2)) {
+      last_report = std::chrono::steady_clock::now();
+      const nlohmann::json st = pilot->request("pilot status");
+      const std::string axis = st.value("axis", "");
+      if (!axis.empty() && axis != last_axis) s.say("  " + axis + " ...");
+      last_axis = axis.empty() ? last_axis : axis;
+    }
+  }
+  const double in_a_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - a_since).count();
+  s.step(4, std::string("the remote is back in ") + mode_switch_name(mode));
+  nlohmann::json& r = s.result();
+  r["remote_mode_after"] = mode_switch_name(mode);
+  r["seconds_in_a_wall"] = in_a_s;
+  if (pilot) {
+    const nlohmann::json st = pilot->request("pilot status");
+    r["pilot"] = st;
+    if (st.value("phase", "") != "done") {
+      return s.fail("the simulated pilot ended early: " + st.value("stop_reason", st.value("phase", "?")));
+    }
+  }
+  s.say("  flown in A (" + fixed(in_a_s, 1) + " s). Identify: kestrel calib sysid STICKS.mcap EXCITE.mcap\n"
+        "  (EXCITE.mcap: a `kestrel calib excite` log, the attitude model in known units that separates\n"
+        "  the N1's gain from the stick scale; without it the stick fit includes that gain)");
+  r["outcome"] = "flown";
+  return s.finish(kExitOk);
+}
+
 ProcedureCommands::ProcedureCommands(CLI::App& calib) {
   auto common = [](CLI::App* c, ProcedureArgs& a) {
     c->add_option("--vehicle", a.vehicle, "Vehicle name")->capture_default_str();
@@ -550,6 +660,17 @@ ProcedureCommands::ProcedureCommands(CLI::App& calib) {
       ->capture_default_str()->check(CLI::Range(1.0, 60.0));
   excite_cmd_->add_option("--thrust-pct", excite_.thrust_pct, "Thrust amplitude [%]")
       ->capture_default_str()->check(CLI::Range(0.5, 12.0));
+  excite_cmd_->add_flag("--remote", excite_.remote,
+                        "The manual-style flight on the remote's sticks in A (guided; log it for sysid)");
+  excite_cmd_->add_flag("--sim-pilot", excite_.sim_pilot,
+                        "With --remote against kestrel-sim: its simulated pilot flies the sticks");
+  excite_cmd_->add_option("--sim-control", excite_.sim_control,
+                          "kestrel-sim's control socket (default /tmp/kestrel-VEHICLE-sim.sock)");
+  excite_cmd_->add_option("--stick-amplitude", excite_.stick_amplitude,
+                          "With --sim-pilot: manoeuvre amplitude, fraction of full stick")
+      ->capture_default_str()->check(CLI::Range(0.05, 0.6));
+  excite_cmd_->add_option("--remote-timeout", excite_.remote_timeout_s, "With --remote: seconds allowed in A")
+      ->capture_default_str()->check(CLI::Range(10.0, 3600.0));
   excite_cmd_->footer(kExitCodeHelp);
 }
 
@@ -560,6 +681,11 @@ bool ProcedureCommands::parsed() const {
 int ProcedureCommands::run() const {
   if (trim_cmd_->parsed()) return run_trim(trim_, std::cin, std::cout, std::cerr);
   if (deadzone_cmd_->parsed()) return run_deadzone(deadzone_, std::cin, std::cout, std::cerr);
+  if (excite_.sim_pilot && !excite_.remote) {
+    std::cerr << "kestrel calib excite: --sim-pilot flies the remote's sticks: give --remote too\n";
+    return kExitUsage;
+  }
+  if (excite_.remote) return run_excite_remote(excite_, std::cout, std::cerr);
   return run_excite(excite_, std::cout, std::cerr);
 }
 

@@ -73,11 +73,20 @@ struct ExciteArgs {
   double roll_pitch_deg = 5.0, yaw_rate_degps = 30.0, thrust_pct = 4.0;
   double chirp_s = 10.0;
   double settle_s = 2.0;
+  // --remote: the manual-style flight on the remote's sticks in A (run_excite_remote).
+  bool remote = false;
+  bool sim_pilot = false;         // kestrel-sim's simulated pilot flies it (control socket)
+  std::string sim_control;        // its socket; "" = /tmp/kestrel-<vehicle>-sim.sock
+  double stick_amplitude = 0.25;  // fraction of full stick (the simulated pilot's)
+  double remote_timeout_s = 600.0;
 };
 
 int run_trim(const TrimArgs& args, std::istream& in, std::ostream& out, std::ostream& err);
 int run_deadzone(const DeadzoneArgs& args, std::istream& in, std::ostream& out, std::ostream& err);
 int run_excite(const ExciteArgs& args, std::ostream& out, std::ostream& err);
+/// `calib excite --remote [--sim-pilot]`: preconditions, the switch to A, the manoeuvres on the
+/// sticks (a person, or kestrel-sim's pilot), the switch back; exit 0 when flown.
+int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& err);
 
 /// Registers `trim`, `deadzone` and `excite` on the `calib` subcommand.
 class ProcedureCommands {

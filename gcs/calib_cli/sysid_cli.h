@@ -4,17 +4,22 @@
 // Inputs, by extension:
 //  - .mcap: the N1 broadcast (topic ".../autopilot/state", kestrel_msgs/AutopilotState) and the
 //    setpoints kestreld sent to the N1 (".../control/n1_setpoint", kestrel_msgs/N1Setpoint), both
-//    on their header stamps (the daemon's clock). With setpoints, the span they cover gives every
-//    known-unit fit: roll/pitch command against attitude (first and second order), yaw-rate command
-//    against the yaw rate, throttle against the vertical acceleration (from the broadcast's
-//    specific force and attitude; with --mass). Without setpoints only the remote's sticks
-//    (rc_roll, rc_pitch, in the broadcast's +-10000 unless --stick-neutral/--stick-half-range)
-//    against attitude: the attitude per full stick times the N1's gain (not separable).
+//    on their header stamps (the daemon's clock). A log gives up to two tables:
+//    * the spans its setpoints cover with the remote in F (`kestrel calib excite`): every
+//      known-unit fit: roll/pitch command against attitude (first and second order), yaw-rate
+//      command against the yaw rate, throttle against the vertical acceleration (from the
+//      broadcast's specific force and attitude; with --mass);
+//    * the spans with the remote in A (`kestrel calib excite --remote`, a pilot's manual flight):
+//      the sticks (rc_roll, rc_pitch, rc_yaw, in the broadcast's +-10000 unless
+//      --stick-neutral/--stick-half-range; interpolated, as the broadcast samples them) against
+//      attitude and yaw rate. Given with a known-unit log (VAF >= 90 %), the stick scale: the
+//      attitude (and yaw rate) per full stick through the fitted attitude model; alone, that
+//      times the N1's gain (not separable).
 //  - .csv: a header row and uniformly sampled rows; column t_s and any of the pairs
 //    roll_cmd_rad,roll_rad  pitch_cmd_rad,pitch_rad  yaw_rate_cmd_radps,yaw_rate_radps
 //    rc_roll,rc_pitch (with roll_rad/pitch_rad)  throttle_pct,a_up_mps2,tilt_cos (with --mass).
-// Several logs of one kind are concatenated per axis (each from its own initial state is not
-// modelled: the first log's start is the initial state; give one log per call for exact fits).
+// Each fit takes every table that holds its columns, one after the other (the model restarts at
+// each table's start from the measured state); tables of one fit must share a sample period.
 //
 // Exit codes: 0 identified (and written); 1 a file cannot be read or holds too little; 2 usage.
 #pragma once
@@ -52,6 +57,11 @@ SysidTable read_sysid_csv(const std::string& path);
 /// Reads the autopilot/state topic of an MCAP log; throws std::runtime_error naming the file.
 SysidTable read_sysid_mcap(const std::string& path);
 SysidTable read_sysid_input(const std::string& path);
+/// An MCAP log's tables: the spans under onboard setpoints (if any) and the spans with the remote
+/// in A (if any), in that order; throws when it has neither.
+std::vector<SysidTable> read_sysid_mcap_tables(const std::string& path);
+/// A CSV's table, or an MCAP's tables.
+std::vector<SysidTable> read_sysid_inputs(const std::string& path);
 
 int run_sysid(const SysidArgs& args, std::ostream& out, std::ostream& err);
 

@@ -23,3 +23,7 @@ quirks:
     enabled: false
   dead_zone:
     enabled: false
+n1:
+  remote:
+    stick_full_attitude_deg: 27.5    # the N1's hidden stick scale in A (nominal 30)
+    stick_full_yaw_rate_degps: 90.0  # (nominal 100)

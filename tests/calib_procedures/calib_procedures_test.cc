@@ -233,6 +233,10 @@ TEST_F(CalibProcedures, InterruptingTheExcitationLeavesTheFileAndTheVehicleHover
 // THEN second order within 10 %, yaw rate within 5 %, thrust map slope and hover throttle within
 //      3 % (offset 5 %), and the first order (tau 10 %, k 5 %) against the first order that best fits
 //      the true second order on the same commands
+// AND WHEN `kestrel calib excite --remote --sim-pilot` then has the simulated pilot fly the
+//      excitation on the remote's sticks in A (hidden stick scale 27.5 deg, 90 deg/s) into a
+//      second log, identified together with the first
+// THEN the stick scale within 5 % on roll, pitch and yaw (the stick log alone: times the gain)
 TEST_F(CalibProcedures, SysidFromARecordedLogRecoversTheHiddenParameters) {
   start("sysid_hidden.yaml", false, 8.0);  // the recorder keeps up (sensor-data QoS drops)
   const fs::path mcap = dir_ / "excite.mcap";
@@ -322,6 +326,59 @@ TEST_F(CalibProcedures, SysidFromARecordedLogRecoversTheHiddenParameters) {
   EXPECT_NEAR(vp.roll_second->natural_frequency_radps,
               j["axes"]["roll"]["second_order"]["natural_frequency_radps"].get<double>(), 1e-3);
   EXPECT_NEAR(vp.thrust_map->hover_throttle_pct, t["hover_throttle_pct"].get<double>(), 1e-3);
+
+  // The manual-style flight: the simulated pilot flies the excitation on the remote's sticks in A
+  // (`calib excite --remote --sim-pilot`: kestrel-sim's control socket), recorded as a normal log; identified together with the log
+  // above (the attitude model in known units), the stick scale (hidden: 27.5 deg and 90 deg/s at
+  // full stick, not the nominal 30 / 100).
+  const fs::path sticks = dir_ / "sticks.mcap";
+  {
+    log::Recorder rec2(participant, ro);
+    rec2.open(sticks);
+    std::atomic<bool> stop2{false};
+    std::thread spin2([&] {
+      while (!stop2) rec2.spin_once(20'000'000);
+    });
+    auto [rout, rcode] = run_shell(kestrel("calib excite --remote --sim-pilot --yes --json --chirp-s 6") + " 2>&1");
+    stop2 = true;
+    spin2.join();
+    rec2.close();
+    ASSERT_EQ(rcode, 0) << rout << " logs: " << logs();
+    const nlohmann::json rj = nlohmann::json::parse(rout.substr(rout.find('{')), nullptr, false);
+    ASSERT_FALSE(rj.is_discarded()) << rout;
+    EXPECT_EQ(rj["outcome"], "flown");
+    EXPECT_EQ(rj["remote_mode_after"], "F");
+    EXPECT_EQ(rj["pilot"]["phase"], "done");
+  }
+  const double full_deg = scenario_.n1.stick_full_attitude_deg;
+  const double full_yaw_degps = scenario_.n1.stick_full_yaw_rate_degps;
+  gcs::SysidArgs b;
+  b.logs = {sticks.string(), mcap.string()};
+  b.json = true;
+  std::ostringstream so2, se2;
+  ASSERT_EQ(gcs::run_sysid(b, so2, se2), 0) << se2.str();
+  const nlohmann::json j2 = nlohmann::json::parse(so2.str());
+  for (const char* axis : {"roll", "pitch"}) {
+    const nlohmann::json& st = j2["axes"][axis]["stick"];
+    std::printf("%s stick: full stick %.3f deg (truth %.1f), VAF %.2f %%\n", axis, st["full_stick_deg"].get<double>(),
+                full_deg, st["quality"]["vaf_pct"].get<double>());
+    EXPECT_FALSE(st["includes_attitude_gain"].get<bool>());
+    EXPECT_NEAR(st["full_stick_deg"].get<double>(), full_deg, 0.05 * full_deg) << axis;
+  }
+  const nlohmann::json& ys = j2["axes"]["yaw_rate"]["stick"];
+  std::printf("yaw stick: full stick %.2f deg/s (truth %.1f), VAF %.2f %%\n", ys["full_stick_degps"].get<double>(),
+              full_yaw_degps, ys["quality"]["vaf_pct"].get<double>());
+  EXPECT_NEAR(ys["full_stick_degps"].get<double>(), full_yaw_degps, 0.05 * full_yaw_degps);
+  // The stick log alone: the attitude per full stick times the N1's attitude gain.
+  gcs::SysidArgs c;
+  c.logs = {sticks.string()};
+  c.json = true;
+  std::ostringstream so3, se3;
+  ASSERT_EQ(gcs::run_sysid(c, so3, se3), 0) << se3.str();
+  const nlohmann::json j3 = nlohmann::json::parse(so3.str());
+  EXPECT_TRUE(j3["axes"]["roll"]["stick"]["includes_attitude_gain"].get<bool>());
+  EXPECT_NEAR(j3["axes"]["roll"]["stick"]["full_stick_deg"].get<double>(), full_deg * p.attitude_gain,
+              0.05 * full_deg * p.attitude_gain);
 }
 
 // GIVEN the campaign's vehicle (hover_indoor.yaml: attitude wn 6.4, damping 0.62, gain 0.97,

@@ -5,10 +5,7 @@
 // never out of the geofence (ground truth watched throughout). Each test writes its row of the
 // README's failsafe table to <build>/tests/failsafe_table/<test>.md.
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/dds/names.h"
+#include "gcs/client/sim_control.h"
 #include "common/dds/participant.h"
 #include "common/dds/reader.h"
 #include "common/msgs/topics.h"
@@ -63,39 +61,6 @@ Snap snap(const msgs::VehicleStatus& s) {
           s.setpoint_rate_hz};
 }
 
-// One line of JSON per request on kestrel-sim's control socket.
-class SimControl {
- public:
-  explicit SimControl(const std::string& path) {
-    fd_ = ::socket(AF_UNIX, SOCK_STREAM, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
-    for (int i = 0; i < 200 && !connected_; ++i) {
-      connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
-      if (!connected_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
-  ~SimControl() { ::close(fd_); }
-  nlohmann::json request(const std::string& line) {
-    const std::string msg = line + "\n";
-    if (::send(fd_, msg.data(), msg.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(msg.size())) return {};
-    std::string in;
-    char buf[4096];
-    while (in.find('\n') == std::string::npos) {
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, 10000) <= 0) return {};
-      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-      if (n <= 0) return {};
-      in.append(buf, static_cast<size_t>(n));
-    }
-    return nlohmann::json::parse(in.substr(0, in.find('\n')), nullptr, false);
-  }
-
- private:
-  int fd_ = -1;
-  bool connected_ = false;
-};
 
 bool landed(const Status& s) {
   return s.flight_status == kestrel_msgs_msg_dds__VehicleStatus_Constants_FLIGHT_STATUS_STANDBY ||
@@ -134,7 +99,7 @@ class FailsafeFlight : public ::testing::Test {
     commands_ = &flight_->commands();
     truth_ = std::make_unique<sim::TruthReader>(flight_->truth_path());
     watch_truth_ = std::make_unique<sim::TruthReader>(flight_->truth_path());
-    control_ = std::make_unique<SimControl>("/tmp/kestrel-" + vehicle_ + "-sim.sock");
+    control_ = std::make_unique<gcs::SimControlClient>(gcs::default_sim_control_path(vehicle_));
     watcher_ = std::thread([this] {
       while (watching_) {
         if (auto t = watch_truth_->read()) {
@@ -235,7 +200,7 @@ class FailsafeFlight : public ::testing::Test {
   std::unique_ptr<dds::Reader<Status>> status_;
   gcs::CommandClient* commands_ = nullptr;
   std::unique_ptr<sim::TruthReader> truth_, watch_truth_;
-  std::unique_ptr<SimControl> control_;
+  std::unique_ptr<gcs::SimControlClient> control_;
   std::unique_ptr<gcs::GcsHeartbeat> heartbeat_;
   std::optional<Snap> last_status_;
   std::thread watcher_;

@@ -39,7 +39,8 @@ PilotOptions short_excitation() {
 // WHEN the pilot flies the excitation on roll, pitch and yaw
 // THEN the switch is in A throughout and back in F at the end, the vehicle stays near where it
 //      began (1.5 m horizontally, 0.3 m in height), and the stick scale fitted to the recorded
-//      sticks and attitude, through the true attitude model, is 27 deg within 2 %
+//      sticks and attitude, through the true attitude model, is 27 deg within 2 % (and the yaw
+//      stick's full-stick rate times the yaw gain within 2 %)
 TEST(SimPilot, FliesTheExcitationInAAndTheStickScaleIsRecoverable) {
   const Scenario sc = hovering(27.0);
   SimVehicle v(sc);
@@ -48,8 +49,8 @@ TEST(SimPilot, FliesTheExcitationInAAndTheStickScaleIsRecoverable) {
   const Eigen::Vector3d p0 = v.truth().p_w_b_m;
   ASSERT_FALSE(pilot.start(short_excitation(), v.truth())) << "refused";
   EXPECT_TRUE(pilot.start(short_excitation(), v.truth()).has_value()) << "a second start must be refused";
-  calib::sysid::Series roll, pitch;
-  roll.dt_s = pitch.dt_s = 0.01;
+  calib::sysid::Series roll, pitch, yaw;
+  roll.dt_s = pitch.dt_s = yaw.dt_s = 0.01;
   double max_dist_m = 0.0, max_dz_m = 0.0;
   bool always_a = true;
   int steps = 0;
@@ -63,6 +64,8 @@ TEST(SimPilot, FliesTheExcitationInAAndTheStickScaleIsRecoverable) {
       roll.y.push_back(t.roll_rad);
       pitch.u.push_back(rc.pitch * 660.0 + 1024.0);
       pitch.y.push_back(t.pitch_rad);
+      yaw.u.push_back(-rc.yaw);
+      yaw.y.push_back(t.w_b_radps.z());
       max_dist_m = std::max(max_dist_m, (t.p_w_b_m - p0).head<2>().norm());
       max_dz_m = std::max(max_dz_m, std::abs(t.p_w_b_m.z() - p0.z()));
     }
@@ -82,6 +85,13 @@ TEST(SimPilot, FliesTheExcitationInAAndTheStickScaleIsRecoverable) {
   att.natural_frequency_radps = sc.vehicle.attitude_natural_frequency_radps;
   att.damping = sc.vehicle.attitude_damping;
   att.gain = sc.vehicle.attitude_gain;
+  {
+    const calib::sysid::FirstOrderFit f = calib::sysid::fit_first_order(yaw);
+    std::printf("yaw: full stick x gain %.3f deg/s (truth %.2f), tau %.3f s, VAF %.2f %%\n", f.gain * kRadToDeg,
+                sc.n1.stick_full_yaw_rate_degps * sc.vehicle.yaw_rate_gain, f.time_constant_s, f.quality.vaf_pct);
+    EXPECT_NEAR(f.gain * kRadToDeg, sc.n1.stick_full_yaw_rate_degps * sc.vehicle.yaw_rate_gain,
+                0.02 * sc.n1.stick_full_yaw_rate_degps);
+  }
   for (const auto& [name, s] : {std::pair{"roll", &roll}, {"pitch", &pitch}}) {
     const calib::sysid::StickScaleFit f = calib::sysid::fit_stick_scale(*s, att);
     std::printf("%s: full stick %.3f deg (truth 27.0), VAF %.2f %%\n", name, f.full_stick_rad * kRadToDeg,
