@@ -244,6 +244,7 @@ TEST_F(CalibProcedures, SysidFromARecordedLogRecoversTheHiddenParameters) {
   dds::Participant participant;
   log::RecorderOptions ro;
   ro.vehicle = vehicle_;
+  ro.keep_all = true;  // nothing lost while the recorder is descheduled (a loaded machine)
   log::Recorder rec(participant, ro);
   rec.open(mcap);
   std::thread spin([&] {
@@ -397,6 +398,7 @@ TEST_F(CalibProcedures, IdentifiedParametersFlyTheCampaignAsWellAsTheTrueOnes) {
     dds::Participant participant;
     log::RecorderOptions ro;
     ro.vehicle = vehicle_;
+    ro.keep_all = true;  // nothing lost while the recorder is descheduled (a loaded machine)
     log::Recorder rec(participant, ro);
     rec.open(mcap);
     std::thread spin([&] {

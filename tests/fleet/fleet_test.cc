@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -72,7 +73,11 @@ TEST(Fleet, ThreeVehiclesOnOneDomain) {
     // Discovery of the third daemon can trail the launcher's "running" event on a loaded 2-core
     // machine (three simulators and three daemons start at once): ask again until all are seen.
     const auto seen_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (seen.size() < 3 && std::chrono::steady_clock::now() < seen_deadline) {
+    // Other tests' vehicles may share the domain: wait for these three, not for any three.
+    auto all_seen = [&] {
+      return std::all_of(names.begin(), names.end(), [&](const std::string& v) { return seen.count(v) > 0; });
+    };
+    while (!all_seen() && std::chrono::steady_clock::now() < seen_deadline) {
       if (!seen.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(200));
       auto [text, code] = kestrel({"status", "--json", "--timeout", "10"});
       std::istringstream in(text);
