@@ -92,7 +92,18 @@ bool VioFilter::initialise(int64_t t_ns) {
   P_.setZero();
   P_.block<3, 3>(I::kPos, I::kPos) = options_.init_position_var_m2.asDiagonal();
   P_.block<3, 3>(I::kVel, I::kVel) = options_.init_velocity_var_m2ps2.asDiagonal();
-  P_.block<3, 3>(I::kAtt, I::kAtt) = options_.init_attitude_var_rad2.asDiagonal();
+  // Attitude: the options' variances for the tilt only. o's yaw is defined by this attitude (a
+  // gauge freedom: FromTwoVectors picks it), so its error is zero by construction and the yaw
+  // component, about g_v = R_o_v^T e_z (the right perturbation is in v), starts at zero variance.
+  // With ROVIO's 0.1 rad^2 on all three axes the yaw, which no measurement sees, took most of every
+  // tilt correction's leakage (the gains scale with its variance): the 180 m square's yaw error
+  // swung 6 deg in the first 30 s (daemon/vio/README.md, "Yaw").
+  {
+    const Vec3 g_v = x_.q_o_v.conjugate() * Vec3::UnitZ();
+    const Mat3 tilt = Mat3::Identity() - g_v * g_v.transpose();
+    P_.block<3, 3>(I::kAtt, I::kAtt) =
+        tilt * options_.init_attitude_var_rad2.asDiagonal() * tilt;
+  }
   P_.block<3, 3>(I::kAccBias, I::kAccBias) = options_.init_accel_bias_var_m2ps4.asDiagonal();
   P_.block<3, 3>(I::kGyroBias, I::kGyroBias) = options_.init_gyro_bias_var_rad2ps2.asDiagonal();
   if (!x_.bg_v_radps.isZero()) {
@@ -350,10 +361,15 @@ void VioFilter::refresh_patches(FrameReport* report) {
         tr.last_patch_error > options_.patch_update_max_error) {
       continue;
     }
-    Vec2 uv;
+    // At the pixel the old patch aligned to in this image (the same point of the scene), not at
+    // the updated bearing's pixel: with alignment_noise_px the update moves the bearing only part
+    // of the way from the predicted to the aligned pixel, so on a moving camera the updated pixel
+    // lags the scene point, and a patch taken there slides the landmark against the flow at every
+    // refresh (the flow, hence velocity and inverse distances, came out low: the 180 m square's
+    // landmark distances 7-22 % short; daemon/vio/README.md, "Re-extraction").
+    const Vec2 uv = tr.last_uv_px;
     MultilevelPatch patch;
-    if (!project_bearing(camera_, l.mu_c, &uv) ||
-        !extract_patch(pyramid_, uv, options_.patch_size_px, options_.pyramid_levels, &patch) ||
+    if (!extract_patch(pyramid_, uv, options_.patch_size_px, options_.pyramid_levels, &patch) ||
         shi_tomasi_score(patch, options_.end_level, options_.start_level) <
             options_.min_absolute_shi_tomasi) {
       continue;
@@ -671,7 +687,11 @@ FrameReport VioFilter::process_image(const ImageView& image) {
   if (options_.zero_velocity_update && no_motion_time_s_ >= options_.min_no_motion_time_s) {
     zero_velocity_update(&report);
   }
-  refresh_patches(&report);
+  // Not while static: the image does not change, so a new patch only restarts the template at
+  // the aligned pixel's noise, a random walk of every landmark while hovering (hover_60s: position
+  // RMS 6.0 mm with re-extraction while static, 2.9 mm without; the 180 m square 0.96 -> 0.66 %;
+  // skipping only after min_no_motion_time_s still: 1.00 %).
+  if (!report.is_static) refresh_patches(&report);
   remove_features(&report);
   add_features(image, &report);
   report.active_features = active_count();

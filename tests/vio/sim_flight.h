@@ -40,12 +40,14 @@
 
 #include "calib/kalibr/kalibr_import.h"
 #include "common/dataset/asl_dataset.h"
+#include "common/camera/camera_model.h"
 #include "common/math/so3.h"
 #include "common/time/clock.h"
 #include "daemon/vi_sensor/replay_source.h"
 #include "daemon/vio/state.h"
 #include "daemon/vio/vi_input.h"
 #include "daemon/vio/vio_filter.h"
+#include "daemon/vio/vio_options.h"
 
 namespace kestrel::vio::test {
 
@@ -139,6 +141,12 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   const char* every_env = std::getenv("KESTREL_VIO_SIM_PRINT_EVERY");
   const int print_every = every_env != nullptr ? std::max(1, std::atoi(every_env)) : 300;
   if (every_env != nullptr) verbose = true;
+  // Per-frame trace for offline analysis ($KESTREL_VIO_SIM_TRACE=FILE, off by default): time,
+  // estimated and true p_w_v and v_w_v, yaw error, tilt error, the landmarks' median distance
+  // ratio (estimated / true, the true one from the ray along the estimated bearing from the true
+  // camera pose to the simulated ground z = 0), the accelerometer bias, static / ZUPT / refreshed.
+  const char* trace_env = std::getenv("KESTREL_VIO_SIM_TRACE");
+  std::FILE* trace = trace_env != nullptr ? std::fopen(trace_env, "w") : nullptr;
   bool aligned = false;
   Eigen::Matrix3d R_w_o = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_w_o = Eigen::Vector3d::Zero();
@@ -226,8 +234,53 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
           rep.outliers, rep.lost, rep.added, rep.removed, rep.mean_gate_nis,
           s.p_w_v_est.x() - p_w_v.x(), s.p_w_v_est.y() - p_w_v.y(), s.p_w_v_est.z() - p_w_v.z());
     }
+    if (trace != nullptr) {
+      const Eigen::Matrix3d R_w_v = q_w_v.toRotationMatrix();
+      const Eigen::Matrix3d R_w_c = R_w_v * options.q_v_c.toRotationMatrix();
+      const Eigen::Vector3d p_w_c = p_w_v + R_w_v * options.p_v_c_m;
+      std::vector<double> ratios;
+      // Mean (projected estimated bearing - aligned pixel) over the tracked landmarks [px].
+      Eigen::Vector2d lag_px = Eigen::Vector2d::Zero();
+      int lag_n = 0;
+      for (const LandmarkOutput& l : filter.landmarks()) {
+        Eigen::Vector2d uv_est;
+        if (l.tracked && camera::project(cam.intrinsics, l.bearing_c, &uv_est)) {
+          lag_px += uv_est - l.uv_px;
+          ++lag_n;
+        }
+        const Eigen::Vector3d d = R_w_c * l.bearing_c;
+        if (d.z() > -0.05 || l.inverse_distance_per_m <= 0.0) continue;
+        ratios.push_back((1.0 / l.inverse_distance_per_m) / (-p_w_c.z() / d.z()));
+      }
+      double med = 0.0;
+      if (!ratios.empty()) {
+        std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+        med = ratios[ratios.size() / 2];
+      }
+      const Eigen::Vector3d v_w_est = R_w_o * R_o_v * x.v_v_mps;
+      const auto row = std::lower_bound(
+          truth.rows.begin(), truth.rows.end(), view.t_ns,
+          [](const dataset::AslGroundTruth& g, int64_t t) { return g.t_ns < t; });
+      const dataset::AslGroundTruth& g = row != truth.rows.end() ? *row : truth.rows.back();
+      const double yaw_err = dtheta.dot(g_v);
+      std::fprintf(trace,
+                   "%.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.5f %.5f "
+                   "%.5f %.4f %.5f %.5f %.5f %d %d %d %.4f %.4f %.6f %.6f %.6f %.6f %.6f %.6f "
+                   "%.5f %.5f %.5f\n",
+                   1e-9 * static_cast<double>(view.t_ns - t0_ns), s.p_w_v_est.x(),
+                   s.p_w_v_est.y(), s.p_w_v_est.z(), p_w_v.x(), p_w_v.y(), p_w_v.z(), v_w_est.x(),
+                   v_w_est.y(), v_w_est.z(), v_w_v.x(), v_w_v.y(), v_w_v.z(), yaw_err,
+                   (B.transpose() * dtheta).x(), (B.transpose() * dtheta).y(), med,
+                   x.ba_v_mps2.x(), x.ba_v_mps2.y(), x.ba_v_mps2.z(), rep.is_static ? 1 : 0,
+                   rep.zero_velocity_update ? 1 : 0, rep.patches_refreshed,
+                   lag_n > 0 ? lag_px.x() / lag_n : 0.0, lag_n > 0 ? lag_px.y() / lag_n : 0.0,
+                   x.bg_v_radps.x(), x.bg_v_radps.y(), x.bg_v_radps.z(), g.gyro_bias_radps.x(),
+                   g.gyro_bias_radps.y(), g.gyro_bias_radps.z(), g.accel_bias_mps2.x(),
+                   g.accel_bias_mps2.y(), g.accel_bias_mps2.z());
+    }
     res.samples.push_back(s);
   }
+  if (trace != nullptr) std::fclose(trace);
   if (res.frames > 0) {
     res.position_rms_m = std::sqrt(sq_sum / res.frames);
     res.final_error_m = (res.samples.back().p_w_v_est - res.samples.back().p_w_v_true).norm();
@@ -299,6 +352,13 @@ inline MonteCarloNees monte_carlo_nees(const std::vector<FlightResult>& runs) {
 inline std::string sim_dir(const std::string& default_root, const std::string& name) {
   const char* env = std::getenv("KESTREL_VIO_SIM_DIR");
   return std::string(env != nullptr ? env : default_root) + "/" + name;
+}
+
+// The parameter set a test runs: `default_path`, or $KESTREL_VIO_SIM_CONFIG when set (for
+// experiments by hand; the tests' thresholds are for the committed sets).
+inline VioOptions sim_options(const std::string& default_path) {
+  const char* env = std::getenv("KESTREL_VIO_SIM_CONFIG");
+  return load_vio_options(env != nullptr ? std::string(env) : default_path);
 }
 
 inline bool exported(const std::string& dir) {

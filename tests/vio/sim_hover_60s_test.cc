@@ -16,7 +16,7 @@ TEST(VioSimFlight, Hover60sPositionRms) {
   const std::string dir = test::sim_dir(KESTREL_VIO_SIM_DIR, "hover_60s");
   if (!test::exported(dir)) GTEST_SKIP() << dir << " not exported (ctest runs the export fixture)";
   // GIVEN the 60 s hover at 1 m (seed 1) and the indoor parameter set
-  const VioOptions options = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
+  const VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
   // WHEN the filter runs over it
   const test::FlightResult r = test::run_flight(dir, options, /*verbose=*/true);
   test::print("hover_60s", r);

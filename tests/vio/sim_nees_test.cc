@@ -30,7 +30,7 @@ TEST(VioSimNees, MonteCarloNeesWithinItsBounds) {
     }
   }
   // GIVEN kSeeds seeded exports of the same flight and the indoor parameter set
-  const VioOptions options = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
+  const VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
   // WHEN the filter runs over each
   std::vector<test::FlightResult> runs;
   for (const std::string& dir : dirs) {

@@ -15,7 +15,7 @@ TEST(VioSimFlight, Square180mEndPointDrift) {
   const std::string dir = test::sim_dir(KESTREL_VIO_SIM_DIR, "square_180m");
   if (!test::exported(dir)) GTEST_SKIP() << dir << " not exported (ctest runs the export fixture)";
   // GIVEN the 15 m square flown 3 times at 1.288 m (seed 1) and the outdoor parameter set
-  const VioOptions options = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  const VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
   // WHEN the filter runs over it
   const test::FlightResult r = test::run_flight(dir, options, /*verbose=*/true);
   test::print("square_180m", r);
