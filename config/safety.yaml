@@ -64,3 +64,5 @@ prearm:
   require_estimator: true        # with position control: estimator initialised and healthy
   min_broadcast_rate_hz: 40.0    # N1 telemetry (nominal 50 Hz)
   min_battery_pct: 40.0
+  max_calibration_age_days: 90.0         # the calibration or identified model older: redo it (<= 0: off)
+  require_procedure_calibration: false   # true: shipped / hand-made calibration values are refused

@@ -9,5 +9,5 @@ kestrel_library(kestrel_estimation_node SOURCES estimation_node.cc estimation_re
   DEPS kestrel_vi_sensor_node kestrel_estimation kestrel_flight kestrel_sim_truth_odometry kestrel_dds
        kestrel_msgs kestrel_time kestrel_dataset CLI11::CLI11)
 kestrel_program(kestreld SOURCES kestreld_main.cc setpoint_publisher.cc
-  DEPS kestrel_calibration_service kestrel_vehicle_params kestrel_daemon_bridge kestrel_vi_sensor_node kestrel_estimation_node kestrel_safety_stage kestrel_flight kestrel_sim_truth_odometry kestrel_onboard_log kestrel_serial kestrel_n1_driver kestrel_supervisor kestrel_time
+  DEPS kestrel_calibration_service kestrel_calibration_age kestrel_vehicle_params kestrel_daemon_bridge kestrel_vi_sensor_node kestrel_estimation_node kestrel_safety_stage kestrel_flight kestrel_sim_truth_odometry kestrel_onboard_log kestrel_serial kestrel_n1_driver kestrel_supervisor kestrel_time
        kestrel_dds CLI11::CLI11)

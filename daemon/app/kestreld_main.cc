@@ -2,9 +2,12 @@
 // one control loop, and bridges telemetry and commands to DDS. The same program flies the vehicle
 // and the simulator: only the device path (and, for the simulator, an optional lockstep clock)
 // differ.
+#include <sys/stat.h>
+
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,6 +26,7 @@
 #include "daemon/app/command_gate.h"
 #include "daemon/app/dds_bridge.h"
 #include "daemon/app/setpoint_publisher.h"
+#include "daemon/calibration/calibration_age.h"
 #include "daemon/calibration/calibration_service.h"
 #include "daemon/calibration/vehicle_params.h"
 #include "daemon/control/disturbance_observer.h"
@@ -42,6 +46,12 @@
 #include "daemon/supervisor/supervisor.h"
 
 namespace {
+
+// The file's modification time (UNIX s); 0 when it cannot be read (then it counts as old).
+int64_t file_mtime_s(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_mtime) : 0;
+}
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -201,9 +211,28 @@ int run(const Args& args) {
   bool mission_hold_announced = false;
   daemon::Supervisor supervisor(daemon::SupervisorOptions{}, driver, position.get());
   // Failsafes, pre-arm checks and the command gate (daemon/safety).
-  safety::SafetyStage safety(
-      args.safety_config.empty() ? safety::SafetyOptions{} : safety::load_safety_options(args.safety_config),
-      supervisor, driver, position != nullptr, !args.calibration.empty());
+  const safety::SafetyOptions safety_options =
+      args.safety_config.empty() ? safety::SafetyOptions{} : safety::load_safety_options(args.safety_config);
+  safety::SafetyStage safety(safety_options, supervisor, driver, position != nullptr, !args.calibration.empty());
+  // A stale calibration refuses take-off (pre-arm): checked now and every few seconds, since a
+  // procedure may write a new one (calib->file_values()) and time passes.
+  calibration::CalibrationAgeOptions calibration_age;
+  calibration_age.max_age_days = safety_options.prearm.max_calibration_age_days;
+  calibration_age.require_procedure = safety_options.prearm.require_procedure_calibration;
+  auto check_calibration = [&] {
+    if (!calib || args.calibration.empty()) return std::vector<std::string>{};
+    std::optional<int64_t> params_mtime_s;
+    if (!args.vehicle_params.empty()) params_mtime_s = file_mtime_s(args.vehicle_params);
+    const int64_t now_s = static_cast<int64_t>(std::time(nullptr));
+    std::vector<std::string> problems = calibration::calibration_problems(
+        calib->file_values(), file_mtime_s(args.calibration), params_mtime_s, now_s, calibration_age);
+    safety.set_calibration_problems(problems);
+    return problems;
+  };
+  for (const std::string& p : check_calibration()) {
+    std::fprintf(stderr, "kestreld: stale calibration (take-off refused): %s\n", p.c_str());
+  }
+  int64_t next_calibration_check_ns = 0;
   std::optional<Eigen::Vector3d> last_reference_w_m;  // the position controller's, while it flies
   // Missions (uploads, start/pause/resume/abort) need the position controller.
   std::unique_ptr<mission::MissionExecutor> missions;
@@ -382,6 +411,10 @@ int run(const Args& args) {
                        m->geofence.polygon_w_m.empty() ? "" : ", polygon", missions::to_string(m->geofence.breach_action));
         }
         fenced_mission = m ? m->name : std::string();
+      }
+      if (now >= next_calibration_check_ns) {
+        check_calibration();
+        next_calibration_check_ns = now + 5 * time::kNsPerS;
       }
       safety.step(now, estimator, p_w_m, supervisor.position_control_active() ? last_reference_w_m : std::nullopt);
       for (const auto& note : safety.take_notes()) std::fprintf(stderr, "kestreld: %s\n", note.c_str());

@@ -6,3 +6,5 @@ kestrel_library(kestrel_calibration_service SOURCES calibration_service.cc
 # The identified vehicle model (kestrel calib sysid -o) applied to the NMPC, observer and driver.
 kestrel_library(kestrel_vehicle_params SOURCES vehicle_params.cc
   DEPS kestrel_nmpc kestrel_disturbance_observer kestrel_flight kestrel_n1_driver kestrel_config)
+# Whether the calibration is current (its age, how it was written): pre-arm and calib show.
+kestrel_library(kestrel_calibration_age SOURCES calibration_age.cc DEPS kestrel_flight)

@@ -307,6 +307,9 @@ std::vector<std::string> SafetyMonitor::prearm_failures() const {
     if (p.require_calibration && !in.calibration_present) {
       out.push_back("no actuator calibration loaded (kestreld --calibration)");
     }
+    if (p.require_calibration && in.calibration_present) {
+      for (const std::string& why : in.calibration_problems) out.push_back("stale calibration: " + why);
+    }
     bool diverged = false;
     if (p.require_estimator) {
       if (auto why = estimator_problem(in, &diverged)) out.push_back("estimator: " + *why);

@@ -75,6 +75,7 @@ struct SafetyInputs {
   double roll_rad = 0.0, pitch_rad = 0.0;   // body in world (ZYX Euler)
   bool position_control = false;    // kestreld flies with a position controller (odometry source)
   bool calibration_present = false; // the actuator calibration is loaded
+  std::vector<std::string> calibration_problems;  // what is stale (daemon/calibration/calibration_age.h)
   std::optional<Eigen::Vector3d> p_w_m;  // the position estimate (world, from the take-off point)
   double height_m = NAN;            // the autopilot's height above the take-off point (fallback)
   std::optional<Eigen::Vector3d> reference_p_w_m;  // the position controller's reference, when it flies

@@ -59,6 +59,8 @@ void SafetyOptions::validate() const {
   require(std::isfinite(prearm.min_broadcast_rate_hz) && prearm.min_broadcast_rate_hz >= 0.0,
           "prearm.min_broadcast_rate_hz", "must be >= 0");
   require(percent(prearm.min_battery_pct), "prearm.min_battery_pct", "must be in [0, 100]");
+  require(std::isfinite(prearm.max_calibration_age_days), "prearm.max_calibration_age_days",
+          "must be a number (<= 0: no limit)");
 }
 
 SafetyOptions SafetyOptions::load(config::Reader r) {
@@ -134,6 +136,9 @@ SafetyOptions SafetyOptions::load(config::Reader r) {
     x.min_broadcast_rate_hz =
         p.optional<double>("min_broadcast_rate_hz", x.min_broadcast_rate_hz, config::Range::at_least(0.0));
     x.min_battery_pct = p.optional<double>("min_battery_pct", x.min_battery_pct, kPercent);
+    x.max_calibration_age_days = p.optional<double>("max_calibration_age_days", x.max_calibration_age_days);
+    x.require_procedure_calibration =
+        p.optional<bool>("require_procedure_calibration", x.require_procedure_calibration);
   }
   try {
     o.validate();
@@ -182,6 +187,8 @@ void SafetyOptions::save(config::Writer w) const {
   p.set("require_estimator", prearm.require_estimator);
   p.set("min_broadcast_rate_hz", prearm.min_broadcast_rate_hz);
   p.set("min_battery_pct", prearm.min_battery_pct);
+  p.set("max_calibration_age_days", prearm.max_calibration_age_days);
+  p.set("require_procedure_calibration", prearm.require_procedure_calibration);
 }
 
 namespace {

@@ -72,6 +72,11 @@ struct PrearmOptions {
   bool require_estimator = true;       // with position control: estimator initialised and healthy
   double min_broadcast_rate_hz = 40.0; // N1 telemetry rate (nominal 50 Hz)
   double min_battery_pct = 40.0;
+  // With position control and a calibration: refused while it is stale (daemon/calibration/
+  // calibration_age.h): the actuator calibration or the identified model older than this [days]
+  // (<= 0: no limit); shipped or hand-made values (never written by a procedure) when required.
+  double max_calibration_age_days = 90.0;
+  bool require_procedure_calibration = false;
 };
 
 struct SafetyOptions {

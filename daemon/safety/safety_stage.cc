@@ -57,6 +57,7 @@ void SafetyStage::step(int64_t now_ns, const EstimatorHealth& estimator, const s
   in.pitch_rad = t.euler_w_b_rad.y();
   in.position_control = position_control_;
   in.calibration_present = calibration_present_;
+  in.calibration_problems = calibration_problems_;
   in.p_w_m = p_w_m;
   in.height_m = t.position_valid ? t.height_m : NAN;
   in.reference_p_w_m = reference_p_w_m;

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -42,6 +43,8 @@ class SafetyStage {
             const std::optional<Eigen::Vector3d>& reference_p_w_m);
 
   const SafetyMonitor& monitor() const { return monitor_; }
+  /// What is stale in the loaded calibration (pre-arm refuses while any); kestreld re-checks it.
+  void set_calibration_problems(std::vector<std::string> problems) { calibration_problems_ = std::move(problems); }
   /// The flown mission's geofence (SafetyMonitor::set_mission_fence); nullptr: none.
   void set_mission_fence(const missions::Geofence* fence, const Eigen::Vector2d& home_w_m,
                          const std::string& mission_name) {
@@ -62,6 +65,7 @@ class SafetyStage {
   const daemon::N1Driver& driver_;
   bool position_control_;
   bool calibration_present_;
+  std::vector<std::string> calibration_problems_;
   uint64_t next_request_id_ = 1;
   std::vector<std::string> notes_;
 };

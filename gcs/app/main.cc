@@ -33,6 +33,7 @@
 #include "gcs/client/pair_cli.h"
 #include "gcs/client/sim_fleet.h"
 #include "gcs/client/sim_runner.h"
+#include "gcs/client/preflight.h"
 #include "gcs/client/status.h"
 #include "gcs/recorder/log_info.h"
 #include "common/recorder/recorder.h"
@@ -454,6 +455,15 @@ int main(int argc, char** argv) {
   status_cmd->add_flag("--watch", status.watch, "Keep printing updates");
   status_cmd->footer(kExitCodeHelp);
 
+  PreflightArgs preflight;
+  CLI::App* preflight_cmd = app.add_subcommand(
+      "preflight", "Is the vehicle ready for autonomous flight? (pre-arm checks: calibration, estimator, ...)");
+  preflight_cmd->add_option("--vehicle", preflight.vehicle, "Vehicle name")->capture_default_str();
+  preflight_cmd->add_option("--timeout", preflight.timeout_s, "Seconds to wait for the vehicle's status")
+      ->capture_default_str();
+  preflight_cmd->add_flag("--json", preflight.json, "One JSON object");
+  preflight_cmd->footer(kExitCodeHelp);
+
   SimArgs sim;
   CLI::App* sim_cmd =
       app.add_subcommand("sim", "Run kestrel-sim and kestreld locally until Ctrl-C");
@@ -632,6 +642,10 @@ int main(int argc, char** argv) {
   install_interrupt_handlers();
   try {
     if (status_cmd->parsed()) return cmd_status(status);
+    if (preflight_cmd->parsed()) {
+      if (auto rc = check_vehicle(preflight.vehicle)) return *rc;
+      return run_preflight(preflight, std::cout, std::cerr);
+    }
     if (sim_cmd->parsed()) return cmd_sim(sim);
     if (takeoff_cmd->parsed())
       return cmd_command(kestrel_msgs_msg_dds__Command_Constants_KIND_TAKEOFF, takeoff);

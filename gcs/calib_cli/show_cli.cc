@@ -5,25 +5,18 @@
 #include <cmath>
 #include <ctime>
 #include <iomanip>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
 
+#include "daemon/calibration/calibration_age.h"
 #include "daemon/calibration/vehicle_params.h"
 #include "daemon/flight/actuator_calibration.h"
 #include "gcs/client/exit_codes.h"
 
 namespace kestrel::gcs {
 namespace {
-
-// "2026-12-15T00:00:00Z" (what the procedures write) as UNIX seconds; -1 when not in that form.
-int64_t parse_utc(const std::string& date) {
-  std::tm tm{};
-  std::istringstream in(date);
-  in >> std::get_time(&tm, "%Y-%m-%dT%H:%M:%S");
-  if (in.fail()) return -1;
-  return static_cast<int64_t>(timegm(&tm));
-}
 
 int64_t file_mtime_s(const std::string& path) {
   struct stat st {};
@@ -56,39 +49,25 @@ nlohmann::json calibration_report(const CalibShowArgs& args, int64_t now_s) {
   for (const flight::ActuatorCalibration& h : c.history) history.push_back(values_json(h));
   j["history"] = history;
   nlohmann::json advice = nlohmann::json::array();
-  bool stale = false;
-  const int64_t written_s = parse_utc(c.date);
-  double age_days = NAN;
-  if (written_s >= 0) {
-    age_days = static_cast<double>(now_s - written_s) / 86400.0;
-  } else {
-    age_days = static_cast<double>(now_s - file_mtime_s(args.calibration)) / 86400.0;
-  }
-  j["age_days"] = age_days;
-  if (c.version == 0 || c.procedure.empty()) {
-    stale = true;
-    advice.push_back("never written by a procedure (shipped or hand-made values): run kestrel calib "
-                     "trim and kestrel calib deadzone");
-  }
-  if (age_days > args.max_age_days) {
-    stale = true;
-    std::ostringstream s;
-    s << std::fixed << std::setprecision(1) << "older than " << args.max_age_days << " days (" << age_days
-      << "): redo kestrel calib trim";
-    advice.push_back(s.str());
-  }
+  calibration::CalibrationAgeOptions age_options;
+  age_options.max_age_days = args.max_age_days;
+  age_options.require_procedure = true;  // shipped or hand-made values: redo before autonomous flight
+  const int64_t cal_mtime_s = file_mtime_s(args.calibration);
+  std::optional<int64_t> params_mtime_s;
+  if (!args.params.empty()) params_mtime_s = file_mtime_s(args.params);
+  const std::vector<std::string> problems =
+      calibration::calibration_problems(c, cal_mtime_s, params_mtime_s, now_s, age_options);
+  const bool stale = !problems.empty();
+  for (const std::string& p : problems) advice.push_back(p);
+  j["age_days"] = calibration::actuator_calibration_age_days(c, cal_mtime_s, now_s);
   advice.push_back("after moving the payload or the battery (the centre of gravity): redo kestrel calib trim");
   advice.push_back("after changing the payload mass or the battery type: redo kestrel calib excite + "
                    "kestrel calib sysid (hover throttle, thrust map)");
   if (!args.params.empty()) {
     const calibration::VehicleParams p = calibration::load_vehicle_params(args.params);
-    const double params_age_days = static_cast<double>(now_s - file_mtime_s(args.params)) / 86400.0;
-    j["vehicle_params"] = {{"file", args.params}, {"age_days", params_age_days}, {"applied", p.describe()}};
-    if (params_age_days > args.max_age_days) {
-      stale = true;
-      advice.push_back("the identified parameters are older than the limit: fly kestrel calib excite "
-                       "and run kestrel calib sysid again");
-    }
+    j["vehicle_params"] = {{"file", args.params},
+                           {"age_days", static_cast<double>(now_s - *params_mtime_s) / 86400.0},
+                           {"applied", p.describe()}};
   }
   j["stale"] = stale;
   j["max_age_days"] = args.max_age_days;

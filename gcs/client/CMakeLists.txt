@@ -2,7 +2,7 @@
 # simulated vehicle, the take-off/hold/land demo, mission files); gcs/app's main only parses the
 # command line.
 kestrel_library(kestrel_gcs_client
-  SOURCES names.cc status.cc command.cc interrupt.cc process.cc sim_runner.cc sim_fleet.cc demo.cc mission_cli.cc mission_transfer.cc heartbeat.cc sim_control.cc
+  SOURCES names.cc status.cc command.cc interrupt.cc process.cc sim_runner.cc sim_fleet.cc demo.cc mission_cli.cc mission_transfer.cc heartbeat.cc sim_control.cc preflight.cc
   DEPS kestrel_dds kestrel_msgs kestrel_mission_format kestrel_mission_upload kestrel_command_auth CLI11::CLI11 nlohmann_json::nlohmann_json)
 # kestrel_campaign: the paper's control campaign in process on the simulator (campaign.h).
 # kestrel_pair_cli: `kestrel pair` (keys of ground stations and vehicles, common/auth).

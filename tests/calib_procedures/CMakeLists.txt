@@ -2,6 +2,8 @@
 # log, against kestrel-sim + kestreld in lockstep over DDS (hidden non-default parameters).
 kestrel_test(kestrel_calibration_file_test SOURCES calibration_file_test.cc DEPS kestrel_flight
   LABELS calib)
+kestrel_test(kestrel_calibration_age_test SOURCES calibration_age_test.cc
+  DEPS kestrel_calibration_age kestrel_gcs_client LABELS calib)
 if(TARGET kestrel_sysid)
   kestrel_test(kestrel_vehicle_params_test SOURCES vehicle_params_test.cc
     DEPS kestrel_vehicle_params kestrel_sysid kestrel_config LABELS calib)

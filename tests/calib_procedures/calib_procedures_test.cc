@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -59,6 +60,7 @@ class CalibProcedures : public ::testing::Test {
     cal_path_ = (dir_ / "m100.yaml").string();
     fs::copy_file(source_path("config/calibration/m100_sim.yaml"), cal_path_,
                   fs::copy_options::overwrite_existing);
+    if (!calibration_text_.empty()) std::ofstream(cal_path_, std::ios::trunc) << calibration_text_;
     gcs::SimOptions o;
     o.vehicle = "cp_" + std::to_string(getpid());
     o.scenario = source_path("sim/scenarios/" + scenario);
@@ -92,10 +94,59 @@ class CalibProcedures : public ::testing::Test {
 
   fs::path dir_;
   std::string cal_path_;
+  std::string calibration_text_;  // the calibration file's text if set before start()
   std::string vehicle_;
   sim::Scenario scenario_;
   std::unique_ptr<gcs::SimRunner> runner_;
 };
+
+// GIVEN kestreld flying on an actuator calibration written by `calib trim` 200 days ago
+//       (prearm.max_calibration_age_days 90)
+// WHEN `kestrel preflight` and `kestrel takeoff` run
+// THEN preflight exits 1 and names the stale calibration, its age and what to redo; take-off is
+//      refused with the same reason; AND with a calibration written today preflight passes (0)
+TEST_F(CalibProcedures, PreflightRefusesAStaleCalibrationAndSaysWhich) {
+  const flight::ActuatorCalibration shipped =
+      flight::load_actuator_calibration(source_path("config/calibration/m100_sim.yaml"));
+  const std::time_t old_s = std::time(nullptr) - 200 * 86400;
+  char old_date[32];
+  std::strftime(old_date, sizeof old_date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&old_s));
+  calibration_text_ = flight::versioned_calibration_text(shipped, shipped, "trim (kestrel calib trim)", old_date);
+  start("hover_indoor.yaml", true);
+  auto [out, code] = run_shell(kestrel("preflight --json --timeout 20") + " 2>&1");
+  EXPECT_EQ(code, 1) << out << " logs: " << logs();
+  const nlohmann::json j = nlohmann::json::parse(out.substr(out.find('{')), nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << out;
+  EXPECT_FALSE(j["ready"].get<bool>());
+  bool named = false;
+  for (const nlohmann::json& f : j["failures"]) {
+    const std::string r = f["reason"];
+    if (f["category"] == "calibration" && r.find(cal_path_) != std::string::npos &&
+        r.find("200.0 days old") != std::string::npos && r.find("redo kestrel calib trim") != std::string::npos) {
+      named = true;
+    }
+  }
+  EXPECT_TRUE(named) << j.dump(2);
+  auto [text, text_code] = run_shell(kestrel("preflight") + " 2>&1");
+  EXPECT_EQ(text_code, 1);
+  EXPECT_NE(text.find("NOT ready for autonomous flight"), std::string::npos) << text;
+  EXPECT_NE(text.find("calibration: stale calibration: actuator calibration"), std::string::npos) << text;
+  auto [t_out, t_code] = run_shell(kestrel("takeoff --wait --json --timeout 20") + " 2>&1");
+  EXPECT_EQ(t_code, 4) << t_out;
+  EXPECT_NE(t_out.find("stale calibration"), std::string::npos) << t_out;
+  runner_->stop();
+  runner_.reset();
+
+  // Written today: current.
+  const std::time_t now_s = std::time(nullptr);
+  char today[32];
+  std::strftime(today, sizeof today, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now_s));
+  calibration_text_ = flight::versioned_calibration_text(shipped, shipped, "trim (kestrel calib trim)", today);
+  start("hover_indoor.yaml", true);
+  auto [ok_out, ok_code] = run_shell(kestrel("preflight --timeout 20") + " 2>&1");
+  EXPECT_EQ(ok_code, 0) << ok_out << " logs: " << logs();
+  EXPECT_NE(ok_out.find("ready for autonomous flight"), std::string::npos) << ok_out;
+}
 
 // GIVEN the simulator with a hidden trim of roll -1.237, pitch 2.887 command-deg (not the file's
 //       1.546 / 2.062) and kestreld flying on the file

@@ -41,7 +41,8 @@ TEST(CalibShow, ReportsOriginHistoryAndStaleness) {
   a.max_age_days = 5;
   j = calibration_report(a, dec_11);
   EXPECT_TRUE(j["stale"].get<bool>());
-  EXPECT_NE(j["advice"][0].get<std::string>().find("older than 5.0 days"), std::string::npos) << j.dump(2);
+  EXPECT_NE(j["advice"][0].get<std::string>().find("10.0 days old"), std::string::npos) << j.dump(2);
+  EXPECT_NE(j["advice"][0].get<std::string>().find("> 5.0 days: redo kestrel calib trim"), std::string::npos) << j.dump(2);
   // The shipped file was never written by a procedure.
   a.calibration = std::string(KESTREL_SOURCE_DIR) + "/config/calibration/m100_sim.yaml";
   a.max_age_days = 1e6;

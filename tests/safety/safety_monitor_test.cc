@@ -47,6 +47,25 @@ std::vector<FailsafeEvent> run(SafetyMonitor& m, int64_t t0, double duration_s, 
   return all;
 }
 
+// GIVEN a loaded calibration that kestreld found stale (daemon/calibration/calibration_age.h)
+// THEN the pre-arm checks list it, and take-off is refused with it
+TEST(SafetyMonitor, StaleCalibrationFailsPrearm) {
+  SafetyMonitor m{SafetyOptions{}};
+  m.on_gcs_heartbeat("gcs", false, 0);
+  SafetyInputs in = flying(0);
+  in.calibration_problems = {"actuator calibration x.yaml is 100.0 days old"};
+  m.step(in);
+  const std::vector<std::string> f = m.prearm_failures();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0], "stale calibration: actuator calibration x.yaml is 100.0 days old");
+  const auto why = m.gate(CommandIntent::kTakeOff, 0);
+  ASSERT_TRUE(why.has_value());
+  EXPECT_NE(why->find("stale calibration"), std::string::npos) << *why;
+  in.calibration_problems.clear();
+  m.step(in);
+  EXPECT_TRUE(m.prearm_failures().empty());
+}
+
 TEST(SafetyMonitor, HealthyFlightRaisesNothing) {
   SafetyMonitor m{SafetyOptions{}};
   m.on_gcs_heartbeat("gcs", false, 0);
