@@ -67,6 +67,13 @@ TEST(VioInit, GravityAlignedFromTheAccelerometerAndGyroBiasFromTheGyro) {
   EXPECT_LT(std::acos(std::min(1.0, down_est.dot(down_true))), 2e-3);
   EXPECT_LT((f.state().bg_v_radps - s.gyro_bias).norm(), 1e-3);
   EXPECT_EQ(f.state().v_v_mps, Vec3::Zero());
+  // The attitude covariance is the options' tilt only: o's yaw (about g_v) is a gauge, its
+  // variance zero; the tilt keeps the options' variance (VioOptions{}: 0.1 rad^2 per axis).
+  EXPECT_LT(f.health().yaw_sigma_rad, 1e-9);
+  const Vec3 g_v = f.state().q_o_v.conjugate() * Vec3::UnitZ();
+  const Vec3 t1 = g_v.unitOrthogonal();
+  const Eigen::Matrix3d P_att = f.covariance().block<3, 3>(StateIndex::kAtt, StateIndex::kAtt);
+  EXPECT_NEAR(t1.dot(P_att * t1), f.options().init_attitude_var_rad2.x(), 1e-9);
   // Features detected on the first frame.
   EXPECT_EQ(rep.active_features, f.options().max_features);
 }

@@ -3,6 +3,8 @@
 // 1.53 m in 10 s (minimum jerk, like trajectory_gentle) with exact IMU readings, zero-velocity
 // updates off (a pure test of the visual-inertial scale).
 //
+// OutdoorSetFliesOneSquareSide: the default suite's cheap moving flight (the outdoor set).
+//
 // The bisection that found the cause, pinned here:
 // - IdealBearingUpdate: the filter's prediction, covariance propagation and state (+)/(-) with the
 //   true bearings as measurements keep the scale (ratio 1.000): the models are right;
@@ -62,11 +64,10 @@ struct ScaleRun {
   double young_pixel_rms_px = 0.0;  // ... while the feature is younger than 40 frames
 };
 
-ScaleRun fly(const VioOptions& opt) {
+ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 12'500'000'000) {
   const camera::CameraIntrinsics cam = camera::zr300_fisheye_intrinsics();
   const test::TexturedPlane plane(7);
   const test::Renderer renderer(cam);
-  const Line line;
   VioFilter filter(opt, cam);
   filter.set_extrinsics(Quat::Identity(), Vec3::Zero());
   const Mat3 R_o_c = line.q.toRotationMatrix();
@@ -78,7 +79,7 @@ ScaleRun fly(const VioOptions& opt) {
   double sq = 0.0, sq_young = 0.0;
   int n = 0, n_young = 0;
   int64_t t_imu = 0;
-  for (int64_t t_cam = 100'000'000; t_cam <= 12'500'000'000; t_cam += kCamPeriod_ns) {
+  for (int64_t t_cam = 100'000'000; t_cam <= end_ns; t_cam += kCamPeriod_ns) {
     for (; t_imu <= t_cam; t_imu += kImuPeriod_ns) {
       double s0, s1, s2;
       line.s(t_imu * 1e-9, &s0, &s1, &s2);
@@ -134,7 +135,7 @@ ScaleRun fly(const VioOptions& opt) {
   r.pixel_rms_px = std::sqrt(sq / std::max(1, n));
   r.young_pixel_rms_px = std::sqrt(sq_young / std::max(1, n_young));
   std::printf(
-      "alignment_noise_px %.2f: end error %.4f m over %.2f m, velocity ratio %.3f, aligned/true "
+      "alignment_noise_px %.2f: end error %.4f m over %.2f m, velocity ratio %.4f, aligned/true "
       "flow %.4f, aligned pixel error RMS %.3f px (young %.3f px)\n",
       opt.alignment_noise_px, r.end_error_m, line.d_m.norm(), r.velocity_ratio, r.flow_ratio,
       r.pixel_rms_px, r.young_pixel_rms_px);
@@ -164,6 +165,29 @@ TEST(VioScale, SyntheticTranslationKeepsScale) {
   EXPECT_NEAR(fixed.velocity_ratio, 1.0, 0.03);
   EXPECT_LT(fixed.end_error_m, 0.025 * 1.53);
   EXPECT_LT(before.velocity_ratio, 0.9);
+}
+
+// The cheap moving flight of the default suite (the simulated square and gentle flights need
+// exports of minutes of CPU; they run with -DKESTREL_VIO_SIM_MOVING=ON): one side of the 180 m
+// square at its speed and height with the outdoor set as it is flown (zero-velocity updates,
+// patch warping, re-extraction): still 2 s, 3 m in 6 s (minimum jerk, 0.94 m/s at most), still
+// 2.5 s, the camera 1.394 m over the plane (the simulated ZR300 at the paper's 1.288 m) while the
+// set's first depth guess is 1.30 m (7 % short, as on the square).
+TEST(VioScale, OutdoorSetFliesOneSquareSide) {
+  // GIVEN the outdoor set and the flight above (exact IMU, ~2 s of CPU)
+  const VioOptions opt = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  Line side;
+  side.T_s = 6.0;
+  side.d_m = Vec3(3.0, 0.0, 0.0);
+  side.p0 = Vec3(0.0, 0.0, 1.394);
+  // WHEN it flies
+  const ScaleRun r = fly(opt, side, 10'500'000'000);
+  // THEN the velocity keeps the scale within 3 % and the end error is within 1 % of the side
+  // (measured 2026-12-15: ratio 0.986, end error 6.4 mm). A guard of the outdoor set on a moving
+  // flight, not a pin of the square's causes: 6 s are too short for them (re-extraction at the
+  // updated pixel: 0.988 / 5.8 mm; ROVIO's yaw variance: 0.986 / 7.1 mm).
+  EXPECT_NEAR(r.velocity_ratio, 1.0, 0.03);
+  EXPECT_LT(r.end_error_m, 0.01 * 3.0);
 }
 
 TEST(VioScale, TheAlignedPixelsAreUnbiasedButNotAsPreciseAsClaimed) {
