@@ -552,13 +552,18 @@ int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& e
     return st ? st->mode_switch : 0;
   };
   // Ctrl-C while the remote flies: the simulated pilot centres and switches back; a person is told.
+  // Then, once the switch is back in F, the session's own interrupt path (calibration back to the
+  // file's values, a hold).
   auto interrupted_remote = [&]() {
     reset_interrupted();
     if (pilot) pilot->request("pilot stop");
     s.say(pilot ? "\nInterrupted: the simulated pilot centred the sticks and switched back to F."
                 : "\nInterrupted: centre the sticks and switch the remote back to F; kestreld takes control again.");
-    s.result()["outcome"] = "interrupted";
-    return s.finish(kExitInterrupted);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.common.timeout_s);
+    while (mode_now() != kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_F &&
+           std::chrono::steady_clock::now() < until && !interrupted()) {
+    }
+    return s.interrupted_exit();
   };
   s.step(2, "switch the remote to A");
   if (pilot) {

@@ -266,7 +266,7 @@ TEST_F(CalibProcedures, InterruptLeavesTheFileAndTheVehicleHovering) {
   interrupt_and_check({"trim", "--hover-s", "30", "--settle-s", "2"}, 2500);  // in the first hovers
 }
 
-// The same for the dead-zone sweep (in its doublets) and the excitation flight (in its chirps).
+// The same for the dead-zone sweep (in its doublets) and the excitation flights (in their chirps).
 TEST_F(CalibProcedures, InterruptingTheDeadzoneSweepLeavesTheFileAndTheVehicleHovering) {
   start("calib_hidden.yaml", true, 20.0);
   interrupt_and_check({"deadzone"}, 2500);
@@ -275,6 +275,13 @@ TEST_F(CalibProcedures, InterruptingTheDeadzoneSweepLeavesTheFileAndTheVehicleHo
 TEST_F(CalibProcedures, InterruptingTheExcitationLeavesTheFileAndTheVehicleHovering) {
   start("calib_hidden.yaml", true, 20.0);
   interrupt_and_check({"excite", "--chirp-s", "30"}, 2500);
+}
+
+// And for the manual-style flight on the sticks (the simulated pilot stops, sticks centred, the
+// switch back to F; kestreld takes control again and holds).
+TEST_F(CalibProcedures, InterruptingTheRemoteExcitationLeavesTheFileAndTheVehicleHovering) {
+  start("calib_hidden.yaml", true, 20.0);
+  interrupt_and_check({"excite", "--remote", "--sim-pilot", "--chirp-s", "30"}, 2500);
 }
 
 // GIVEN the simulator with hidden attitude (wn 7.1, damping 0.55, gain 0.95), yaw-rate (0.30 s,
