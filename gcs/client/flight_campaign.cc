@@ -309,6 +309,20 @@ ExperimentResult fly(const FlightCampaignOptions& o, const Spec& s, int index, s
   SimOptions so;
   so.vehicle = "cmp" + std::to_string(getpid()) + "_" + std::to_string(index);
   so.scenario = root(s.scenario);
+  const bool vio = o.odometry == "vio";
+  if (vio) {
+    // The same condition with the simulated ZR300 on (its camera and IMU feed the VIO).
+    so.scenario = o.out_dir + "/missions/" + base + ".scenario.yaml";
+    std::ofstream f(so.scenario);
+    f << "# Written by kestrel demo --campaign --odometry vio: " << s.scenario << " with the ZR300 on.\n"
+      << "extends: " << root(s.scenario) << "\n"
+      << "zr300:\n  enabled: true\n";
+    if (!f) throw std::runtime_error("cannot write " + so.scenario);
+  }
+  // The VIO's parameter set: the paper's outdoor (farm-like) set outdoors, else the indoor one.
+  const std::string vio_config =
+      !o.vio_config.empty() ? o.vio_config
+                            : root(s.condition == "outdoor" ? "config/vio_outdoor.yaml" : "config/vio_indoor.yaml");
   so.seed = s.seed;
   so.lockstep = true;
   so.lockstep_max_speed = o.lockstep_max_speed;
@@ -322,7 +336,13 @@ ExperimentResult fly(const FlightCampaignOptions& o, const Spec& s, int index, s
                     "--calibration",     root("config/calibration/m100_sim.yaml"),
                     "--publish-sim-truth",
                     "--lockstep-hold-for-mission"};
-  if (o.odometry == "vio") so.daemon_args.insert(so.daemon_args.end(), {"--vi-sensor", "sim"});
+  if (vio) {
+    so.daemon_args.insert(so.daemon_args.end(),
+                          {"--vi-sensor", "sim", "--vi-calibration", root("calib/params/zr300_sim.yaml"),
+                           "--vi-image-rate", "0", "--vio-config", vio_config,
+                           "--fusion-config", root("config/fusion_sim.yaml"),
+                           "--estimator-config", root("config/estimator.yaml")});
+  }
   if (!o.vehicle_params.empty()) so.daemon_args.insert(so.daemon_args.end(), {"--vehicle-params", o.vehicle_params});
 
   dds::Participant participant;
@@ -335,6 +355,12 @@ ExperimentResult fly(const FlightCampaignOptions& o, const Spec& s, int index, s
                {"disturbance_observer.yaml", read_text(root("config/disturbance_observer.yaml"))},
                {"flight.yaml", read_text(root("config/flight.yaml"))},
                {"m100_sim.yaml", read_text(root("config/calibration/m100_sim.yaml"))}};
+  if (vio) {
+    ro.config["vio.yaml"] = read_text(vio_config);
+    ro.config["fusion_sim.yaml"] = read_text(root("config/fusion_sim.yaml"));
+    ro.config["estimator.yaml"] = read_text(root("config/estimator.yaml"));
+    ro.config["zr300_sim.yaml"] = read_text(root("calib/params/zr300_sim.yaml"));
+  }
   log::Recorder recorder(participant, ro);
   recorder.open(r.log);
   std::atomic<bool> recording{true};
@@ -361,10 +387,16 @@ ExperimentResult fly(const FlightCampaignOptions& o, const Spec& s, int index, s
       auto st = status.take(100 * kNsPerMs);
       if (!st) continue;
       r.odometry_source = dds::str((**st).odometry_source);
+      // With VIO: its static start-up done (the daemon then holds the simulated time).
+      const std::string estimator(dds::str((**st).estimator_state));
       ready = (**st).link_state == kestrel_msgs_msg_dds__VehicleStatus_Constants_LINK_UP &&
-              (**st).authority_state == kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED;
+              (**st).authority_state == kestrel_msgs_msg_dds__VehicleStatus_Constants_AUTHORITY_OBTAINED &&
+              (!vio || estimator == "tracking");
     }
-    if (!ready) throw std::runtime_error("the vehicle was not ready (link up, in control) within 60 s");
+    if (!ready) {
+      throw std::runtime_error(std::string("the vehicle was not ready (link up, in control") +
+                               (vio ? ", estimator tracking" : "") + ") within 60 s");
+    }
     say("ready (odometry " + r.odometry_source + "), flying " + mission_path);
     MissionTransferArgs a;
     a.vehicle = so.vehicle;

@@ -57,6 +57,8 @@ struct FlightCampaignOptions {
   std::vector<std::string> only;  // experiment names ("hover/indoor", "square"); empty: all
   double experiment_timeout_s = 900;  // wall time per experiment
   std::string vehicle_params;  // kestreld --vehicle-params (kestrel calib sysid -o), "" = the configs'
+  std::string vio_config;      // with vio: one VIO parameter set for every flight, "" = config/vio_indoor.yaml
+                               // indoors and config/vio_outdoor.yaml outdoors
 
   std::optional<std::string> validate() const;  // empty when valid, else why
 };
