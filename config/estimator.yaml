@@ -1,5 +1,6 @@
 # kestreld's estimator (daemon/estimation/estimator.h): start-up and health of VIO + fusion.
-# Every key is optional (these are the defaults); unknown keys are errors.
+# Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default);
+# unknown keys are errors.
 static:                      # the VI-sensor IMU must be still before the VIO starts
   window_s: 1.0              # [s] this long
   block_s: 0.1               # [s] means over blocks this long are compared (vibration averages out)
@@ -11,3 +12,5 @@ health:                      # "tracking" (take-off allowed) needs all of these
   max_recent_nis: 60.0       # fusion's recent NIS (6 dof: 6 when consistent)
 initial_p_w_b_m: [0.0, 0.0, 0.0]  # [m] the body in the world at start-up (the take-off point)
 body_imu_buffer: 100         # autopilot IMU samples kept until the fusion starts (2 s at 50 Hz)
+start_camera_depth_m: 0.106  # [m] the ground below the camera at start-up, on the legs (M100 + ZR300,
+                             # vehicle-and-sensor facts): the VIO's first features start there (0: off)

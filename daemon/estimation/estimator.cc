@@ -51,6 +51,8 @@ void EstimatorOptions::validate() const {
   require(positive(max_recent_nis), "health.max_recent_nis", "must be > 0");
   require(initial_p_w_b_m.allFinite(), "initial_p_w_b_m", "must be finite");
   require(body_imu_buffer >= 2, "body_imu_buffer", "must be >= 2");
+  require(std::isfinite(start_camera_depth_m) && start_camera_depth_m >= 0.0, "start_camera_depth_m",
+          "must be >= 0 (0: off)");
 }
 
 EstimatorOptions EstimatorOptions::load(config::Reader r) {
@@ -73,6 +75,7 @@ EstimatorOptions EstimatorOptions::load(config::Reader r) {
   }
   o.initial_p_w_b_m = r.optional<Eigen::Vector3d>("initial_p_w_b_m", o.initial_p_w_b_m, Range{});
   o.body_imu_buffer = r.optional<int>("body_imu_buffer", o.body_imu_buffer, Range::at_least(2.0));
+  o.start_camera_depth_m = r.optional<double>("start_camera_depth_m", o.start_camera_depth_m, Range::at_least(0.0));
   o.validate();
   return o;
 }
@@ -88,6 +91,7 @@ void EstimatorOptions::save(config::Writer w) const {
   h.set("max_pose_age_s", max_pose_age_s);
   h.set("max_recent_nis", max_recent_nis);
   w.set("initial_p_w_b_m", initial_p_w_b_m);
+  w.set("start_camera_depth_m", start_camera_depth_m);
   w.set("body_imu_buffer", body_imu_buffer);
 }
 
@@ -105,6 +109,7 @@ Estimator::Estimator(const EstimatorOptions& options, const vio::VioOptions& vio
     : options_(options), fusion_options_(fusion), T_b_v_(T_b_v), vio_(vio, camera) {
   options_.validate();
   vio_.set_extrinsics(T_v_c.rotation(), T_v_c.translation());
+  vio_.set_start_scene_depth_m(options_.start_camera_depth_m);
   fusion_options_.T_b_v.value = T_b_v;  // the sensor calibration's, whatever the file said
   fusion_options_.validate();
 }

@@ -59,6 +59,11 @@ struct EstimatorOptions {
   Eigen::Vector3d initial_p_w_b_m = Eigen::Vector3d::Zero();
   // Autopilot IMU samples kept for the fusion's creation (covers the VIO's start).
   int body_imu_buffer = 100;
+  // The ground's depth below the camera at start-up, the vehicle standing on its legs [m]
+  // (M100 + ZR300: 0.106 m): the VIO's first features start there (VioFilter::
+  // set_start_scene_depth_m), not at its initial depth for the flight height, which lost them
+  // at lift-off in wind. 0: off.
+  double start_camera_depth_m = 0.0;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -70,6 +75,7 @@ struct EstimatorOptions {
 //   health: {min_tracked_features, max_pose_age_s, max_recent_nis}
 //   initial_p_w_b_m: [x, y, z]
 //   body_imu_buffer: N
+//   start_camera_depth_m: 0.106
 EstimatorOptions load_estimator_options(const std::string& path);
 EstimatorOptions parse_estimator_options(const std::string& yaml_text,
                                          const std::string& source_name = "<estimator options>");

@@ -533,10 +533,14 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
     l.active = true;
     l.mu_c = Bearing::from_vector(bearing);
     l.rho_per_m = options_.init_inverse_distance_per_m;
+    const double mu_z = std::max(kMinBearingZ, l.mu_c.vector().z());
+    const bool at_start = start_depth_m_ > 0.0 && !moved_;
     if (options_.init_depth_from_scene) {
-      const double mu_z = std::max(kMinBearingZ, l.mu_c.vector().z());
       l.rho_per_m = scene_depth_m > 0.0 ? mu_z / scene_depth_m
+                    : at_start          ? mu_z / start_depth_m_
                                         : mu_z * options_.init_inverse_distance_per_m;
+    } else if (at_start) {
+      l.rho_per_m = mu_z / start_depth_m_;
     }
     const int o = I::landmark(slot);
     P_.block<3, 3>(o, o).setZero();
@@ -681,6 +685,7 @@ FrameReport VioFilter::process_image(const ImageView& image) {
       options_.motion_detection &&
       (measured >= options_.min_feature_count_for_static ? vision_static : inertial_static);
   no_motion_time_s_ = report.is_static ? no_motion_time_s_ + dt_s : 0.0;
+  if (!report.is_static) moved_ = true;
   if (!report.is_static) {
     for (FeatureTrack& tr : tracks_) tr.static_anchor_uv_px = tr.last_uv_px;
   }

@@ -165,6 +165,11 @@ class VioFilter {
 
   // Replaces the options' extrinsics (e.g. from a dataset's calibration). Before the first image.
   void set_extrinsics(const Eigen::Quaterniond& q_v_c, const Eigen::Vector3d& p_v_c_m);
+  /// The scene's depth along the optical axis until the camera first moves [m] (a down-facing
+  /// camera on a vehicle standing on flat ground: its height); features found before then start
+  /// there (rho0 = mu_z / depth) instead of at the options' initial inverse distance, which is for
+  /// the flight height. <= 0: off (the default).
+  void set_start_scene_depth_m(double depth_m) { start_depth_m_ = depth_m; }
 
   void add_imu(const ImuSample& sample);
   FrameReport add_image(const ImageView& image);
@@ -213,6 +218,8 @@ class VioFilter {
   bool have_last_imu_ = false;
   ImagePyramid pyramid_;
   double no_motion_time_s_ = 0.0;
+  double start_depth_m_ = 0.0;  // set_start_scene_depth_m
+  bool moved_ = false;          // a frame was not static since the initialisation
   int64_t next_id_ = 0;
   FrameReport last_report_;
   int64_t frames_ = 0;

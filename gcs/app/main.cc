@@ -555,7 +555,8 @@ int main(int argc, char** argv) {
                      "every flight and print the control and estimation tables beside the paper's");
   demo_cmd->add_flag("--quick", demo.quick, "The shorter campaign (implies --campaign)");
   demo_cmd->add_option("--odometry", demo.flights.odometry,
-                       "Campaign: kestreld's odometry, sim-truth (the simulator's ground truth) or vio")
+                       "Campaign: kestreld's odometry, vio (VIO + fusion: the full stack) or sim-truth "
+                       "(the simulator's ground truth)")
       ->check(CLI::IsMember({"sim-truth", "vio"}))
       ->capture_default_str();
   demo_cmd->add_option("--out", demo.flights.out_dir,

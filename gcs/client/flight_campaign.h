@@ -49,7 +49,7 @@ struct FlightCampaignOptions {
   std::string root_dir;  // the source tree: config/, sim/scenarios/, missions/examples/
   std::string bin_dir;   // kestrel-sim and kestreld ("" = the folder of this executable)
   std::string out_dir;   // logs, missions, campaign.json (created)
-  std::string odometry = "sim-truth";  // kestreld --odometry: sim-truth | vio
+  std::string odometry = "vio";  // kestreld --odometry: vio (the full stack) | sim-truth (ground truth)
   bool quick = false;
   std::uint64_t seed = 1;
   int jobs = 2;  // experiments flown at once (each is kestrel-sim + kestreld)

@@ -515,6 +515,7 @@ TEST_F(CalibProcedures, IdentifiedParametersFlyTheCampaignAsWellAsTheTrueOnes) {
 
   auto fly = [&](const std::string& params, const std::string& name) {
     gcs::FlightCampaignOptions o;
+    o.odometry = "sim-truth";  // the controller with each parameter set, not the estimator
     o.root_dir = KESTREL_SOURCE_DIR;
     o.bin_dir = KESTREL_BIN_DIR;
     o.out_dir = (dir_ / name).string();

@@ -23,6 +23,7 @@ FlightCampaignOptions quick_options(const std::string& out) {
   o.bin_dir = KESTREL_BIN_DIR;
   o.out_dir = out;
   o.quick = true;
+  o.odometry = "sim-truth";  // the campaign's machinery (the full stack: kestrel demo --quick, ~4 min)
   o.seed = 3;
   o.jobs = 2;
   return o;

@@ -78,6 +78,40 @@ TEST(VioInit, GravityAlignedFromTheAccelerometerAndGyroBiasFromTheGyro) {
   EXPECT_EQ(rep.active_features, f.options().max_features);
 }
 
+// GIVEN a still camera 1.2 m over the plane and the start depth set to 1.2 m (the vehicle's
+//       camera height on its legs, in kestreld)
+// WHEN the filter initialises
+// THEN the first features start at that depth along the optical axis (rho0 = mu_z / 1.2 m), not
+//      at the options' initial inverse distance (0.5 / m: 2 m, for the flight height)
+TEST(VioInit, FirstFeaturesStartAtTheStartDepth) {
+  for (const bool from_scene : {false, true}) {
+    StillScene s;
+    VioOptions o;
+    o.init_depth_from_scene = from_scene;
+    VioFilter f(o, s.cam);
+    f.set_extrinsics(Quat::Identity(), Vec3::Zero());
+    f.set_start_scene_depth_m(1.2);
+    const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+    s.feed_imu(&f, 300'000'000);
+    const FrameReport rep = f.add_image({300'000'000, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()});
+    ASSERT_TRUE(rep.initialised);
+    const std::vector<LandmarkOutput> ls = f.landmarks();
+    ASSERT_FALSE(ls.empty());
+    for (const LandmarkOutput& l : ls) {
+      const double mu_z = std::max(0.1, l.bearing_c.z());
+      EXPECT_NEAR(l.inverse_distance_per_m, mu_z / 1.2, 1e-9) << "from_scene " << from_scene;
+    }
+    VioFilter plain(o, s.cam);  // without: the options' initial inverse distance
+    plain.set_extrinsics(Quat::Identity(), Vec3::Zero());
+    s.t_imu = 0;
+    s.feed_imu(&plain, 300'000'000);
+    ASSERT_TRUE(plain.add_image({300'000'000, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()}).initialised);
+    const LandmarkOutput& l0 = plain.landmarks().front();
+    EXPECT_NEAR(l0.inverse_distance_per_m,
+                (from_scene ? std::max(0.1, l0.bearing_c.z()) : 1.0) * o.init_inverse_distance_per_m, 1e-9);
+  }
+}
+
 TEST(VioStatic, StillSceneIsDetectedAndZeroVelocityUpdatesHoldIt) {
   // GIVEN a still camera and a noisy IMU
   StillScene s;
