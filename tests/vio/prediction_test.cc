@@ -1,6 +1,7 @@
 // IMU prediction (daemon/vio/prediction.h): F against numeric differentiation over the whole
 // manifold state, the noise Jacobians, the structured covariance propagation against the dense
-// formula, and the landmark dynamics against geometry (a fixed point stays fixed in o).
+// formula, the landmark dynamics against geometry (a fixed point stays fixed in o) and the
+// gyroscope noise's discretisation against Monte Carlo.
 #include "daemon/vio/prediction.h"
 
 #include <random>
@@ -224,6 +225,77 @@ TEST(Prediction, StationaryImuWithGravityStaysPut) {
   for (int k = 0; k < 200; ++k) x = predict(x, m, 0.005, kG);
   EXPECT_NEAR((x.p_o_v_m - x0.p_o_v_m).norm(), 0.0, 1e-12);
   EXPECT_NEAR(boxminus(x, x0).norm(), 0.0, 1e-12);
+}
+
+// The discretisation of the gyroscope's white noise (one constant sample per IMU step, variance
+// q / dt, as kestrel-sim's ImuStream draws it) against Monte Carlo over one frame (7 steps) and one
+// second (200): the linearised covariance of the landmark (bearing, inverse distance) and of the
+// velocity is the sampled one, and the noise leaves no mean on the inverse distance (the scale).
+TEST(Prediction, GyroNoiseCovarianceMatchesMonteCarlo) {
+  // GIVEN one landmark 1.4 m below a camera cruising at 1 m/s, the ZR300's gyro noise density
+  // (3.5e-6 rad^2/s) as the only process noise, 200 Hz IMU steps, a lever arm like the ZR300's
+  State x;
+  x.v_v_mps = Vec3(1.0, 0.0, 0.0);
+  x.p_v_c_m = Vec3(0.02, -0.01, 0.106);
+  x.q_v_c = Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()));
+  x.q_o_v = Quat(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));
+  x.landmarks.resize(1);
+  x.landmarks[0].active = true;
+  x.landmarks[0].mu_c = Bearing::from_vector(Vec3(0.3, 0.1, 1.0));
+  x.landmarks[0].rho_per_m = 1.0 / 1.4;
+  ImuReading m;
+  m.gyro_radps = Vec3(0.01, -0.02, 0.005);
+  m.accel_mps2 = x.q_o_v.conjugate() * Vec3(0.0, 0.0, kG);
+  ProcessNoise q;
+  q.position_m2ps.setZero();
+  q.accel_m2ps3.setZero();
+  q.gyro_rad2ps.setConstant(3.5e-6);
+  q.accel_bias_m2ps5.setZero();
+  q.gyro_bias_rad2ps3.setZero();
+  q.inverse_distance_per_m2ps = 0.0;
+  q.bearing_rad2ps = 0.0;
+  const double dt = 0.005;
+  for (int steps : {7, 200}) {
+    // WHEN the covariance is propagated and the state is integrated with sampled gyro noise
+    State nominal = x;
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+    for (int k = 0; k < steps; ++k) {
+      PredictionJacobian F;
+      const State next = predict(nominal, m, dt, kG, &F);
+      propagate_covariance(nominal, F, q, dt, false, &P);
+      nominal = next;
+    }
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const int runs = 4000;
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(x.dim());
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+    for (int r = 0; r < runs; ++r) {
+      State s = x;
+      for (int k = 0; k < steps; ++k) {
+        ImuReading mm = m;
+        for (int j = 0; j < 3; ++j) mm.gyro_radps[j] += std::sqrt(3.5e-6 / dt) * g(rng);
+        s = predict(s, mm, dt, kG);
+      }
+      const Eigen::VectorXd e = boxminus(s, nominal);
+      mean += e / runs;
+      S += e * e.transpose() / runs;
+    }
+    S -= mean * mean.transpose();
+    const int l = StateIndex::landmark(0);
+    const Eigen::Matrix3d Pl = P.block<3, 3>(l, l), Sl = S.block<3, 3>(l, l);
+    const Eigen::Matrix3d Pv = P.block<3, 3>(StateIndex::kVel, StateIndex::kVel);
+    const Eigen::Matrix3d Sv = S.block<3, 3>(StateIndex::kVel, StateIndex::kVel);
+    std::printf(
+        "%d steps: landmark covariance rel. diff %.3f, velocity %.3f, rho mean %.2g (sigma %.2g)\n",
+        steps, (Pl - Sl).norm() / Pl.norm(), (Pv - Sv).norm() / Pv.norm(), mean[l + 2],
+        std::sqrt(Pl(2, 2)));
+    // THEN the linearised covariance is the sampled one within Monte-Carlo error (~2/sqrt(runs))
+    EXPECT_LT((Pl - Sl).norm() / Pl.norm(), 0.1);
+    EXPECT_LT((Pv - Sv).norm() / Pv.norm(), 0.1);
+    // and the noise leaves no mean bias on the inverse distance
+    EXPECT_LT(std::abs(mean[l + 2]), 4.0 * std::sqrt(Pl(2, 2) / runs));
+  }
 }
 
 }  // namespace
