@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -64,7 +65,12 @@ struct ScaleRun {
   double young_pixel_rms_px = 0.0;  // ... while the feature is younger than 40 frames
 };
 
-ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 12'500'000'000) {
+// gyro_noise_density [rad/s/sqrt(Hz)]: white noise added to the (otherwise exact) gyroscope
+// readings, one seeded draw per IMU sample of std density / sqrt(dt) (as kestrel-sim's ImuStream).
+ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 12'500'000'000,
+             double gyro_noise_density = 0.0, uint32_t noise_seed = 1) {
+  std::mt19937 rng(noise_seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
   const camera::CameraIntrinsics cam = camera::zr300_fisheye_intrinsics();
   const test::TexturedPlane plane(7);
   const test::Renderer renderer(cam);
@@ -83,7 +89,12 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
     for (; t_imu <= t_cam; t_imu += kImuPeriod_ns) {
       double s0, s1, s2;
       line.s(t_imu * 1e-9, &s0, &s1, &s2);
-      filter.add_imu({t_imu, Vec3::Zero(), line.q.conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
+      Vec3 gyro = Vec3::Zero();
+      if (gyro_noise_density > 0.0) {
+        const double sigma = gyro_noise_density / std::sqrt(kImuPeriod_ns * 1e-9);
+        for (int k = 0; k < 3; ++k) gyro[k] = sigma * normal(rng);
+      }
+      filter.add_imu({t_imu, gyro, line.q.conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
     }
     double s0, s1, s2;
     line.s(t_cam * 1e-9, &s0, &s1, &s2);
@@ -188,6 +199,28 @@ TEST(VioScale, OutdoorSetFliesOneSquareSide) {
   // updated pixel: 0.988 / 5.8 mm; ROVIO's yaw variance: 0.986 / 7.1 mm).
   EXPECT_NEAR(r.velocity_ratio, 1.0, 0.03);
   EXPECT_LT(r.end_error_m, 0.01 * 3.0);
+}
+
+// The gyroscope's white noise (the ZR300's density, the outdoor set's assumption) on the side
+// above: on the simulated square it lowers the landmarks' distance ratio by 3-4 % in 30 s on
+// every seed tried (daemon/vio/README.md, "Gyroscope noise and the scale"); on this synthetic
+// side it spreads the scale but does not bias it, so the square's loss needs something this
+// flight lacks (the vehicle's rotation, the camera's rotation in v, the sensor pipeline).
+TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
+  // GIVEN the outdoor set, the side of OutdoorSetFliesOneSquareSide and 4 seeds of gyro noise
+  const VioOptions opt = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  Line side;
+  side.T_s = 6.0;
+  side.d_m = Vec3(3.0, 0.0, 0.0);
+  side.p0 = Vec3(0.0, 0.0, 1.394);
+  // WHEN each flies (~2.5 s of CPU each)
+  double sum = 0.0;
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    sum += fly(opt, side, 10'500'000'000, 0.0018685, seed).velocity_ratio;
+  }
+  // THEN the mean velocity ratio is the noise-free one's (0.986) within 3 % (measured 2026-12-15:
+  // 1.014, 0.962, 1.019, 1.000, mean 0.999; with a 0.106 m lever arm 1.020, 0.969, 1.028, 1.006)
+  EXPECT_NEAR(sum / 4.0, 1.0, 0.03);
 }
 
 TEST(VioScale, TheAlignedPixelsAreUnbiasedButNotAsPreciseAsClaimed) {
