@@ -17,6 +17,7 @@
 #include "gcs/client/command.h"
 #include "gcs/client/exit_codes.h"
 #include "gcs/client/interrupt.h"
+#include "gcs/client/names.h"
 #include "gcs/client/sim_control.h"
 #include "gcs/client/status.h"
 
@@ -70,7 +71,7 @@ class Session {
     double battery_pct = NAN;
     std::string odometry_source, controller_state;
     std::int64_t odometry_age_ns = -1;
-    int mode_switch = 0;  // VehicleStatus MODE_SWITCH_*
+    std::uint8_t mode_switch = 0;  // VehicleStatus MODE_SWITCH_*
   };
   // The vehicle's status (latched), waiting up to the timeout for one that knows the flight
   // status (a daemon that just started publishes before the first N1 broadcast).
@@ -511,16 +512,6 @@ int run_excite(const ExciteArgs& args, std::ostream& out, std::ostream& err) {
   return s.finish(kExitOk);
 }
 
-namespace {
-const char* mode_switch_name(int m) {
-  switch (m) {
-    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_F: return "F";
-    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A: return "A";
-    case kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_P: return "P";
-    default: return "unknown";
-  }
-}
-}  // namespace
 
 int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& err) {
   std::istringstream no_input;
@@ -547,7 +538,7 @@ int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& e
   if (const std::string why = s.preconditions(nullptr); !why.empty()) {
     return interrupted() ? s.interrupted_exit() : s.fail(why);
   }
-  auto mode_now = [&]() -> int {
+  auto mode_now = [&]() -> std::uint8_t {
     const auto st = s.status(1.0);
     return st ? st->mode_switch : 0;
   };
@@ -589,7 +580,7 @@ int run_excite_remote(const ExciteArgs& args, std::ostream& out, std::ostream& e
   const auto deadline = a_since + std::chrono::duration<double>(args.remote_timeout_s);
   auto last_report = a_since;
   std::string last_axis;
-  int mode = kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A;
+  std::uint8_t mode = kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A;
   while ((mode = mode_now()) == kestrel_msgs_msg_dds__VehicleStatus_Constants_MODE_SWITCH_A) {
     if (interrupted()) return interrupted_remote();
     if (std::chrono::steady_clock::now() > deadline) {

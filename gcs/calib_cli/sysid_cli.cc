@@ -370,10 +370,7 @@ std::vector<SysidTable> read_sysid_inputs(const std::string& path) {
   return csv ? std::vector<SysidTable>{read_sysid_csv(path)} : read_sysid_mcap_tables(path);
 }
 
-SysidTable read_sysid_input(const std::string& path) {
-  const bool csv = path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0;
-  return csv ? read_sysid_csv(path) : read_sysid_mcap(path);
-}
+SysidTable read_sysid_input(const std::string& path) { return read_sysid_inputs(path).front(); }
 
 int run_sysid(const SysidArgs& args, std::ostream& out, std::ostream& err) {
   std::ostringstream txt;
