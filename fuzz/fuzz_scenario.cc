@@ -3,6 +3,7 @@
 // come out. The pseudo path is in sim/scenarios, so `extends: default.yaml` finds the real base.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -20,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   try {
     (void)load_scenario_text(s.to_yaml(), KESTREL_SOURCE_DIR "/sim/scenarios/again.yaml");
-  } catch (const ScenarioError&) {
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "fuzz_scenario: the writer's output does not load: %s\n", e.what());
     std::abort();  // a loaded scenario must survive its own writer
   }
   return 0;

@@ -1,6 +1,7 @@
 #include "sim/vehicle/scenario.h"
 
 #include "common/config/config.h"
+#include "common/config/writer.h"
 
 #include <algorithm>
 #include <cctype>
@@ -291,7 +292,8 @@ class YamlWriter {
   }
   void boolean(const char* key, bool b) { line(key) << (b ? "true" : "false") << "\n"; }
   void mode(const char* key, ModeSwitch m) { line(key) << to_string(m) << "\n"; }
-  void text(const char* key, const std::string& s) { line(key) << "\"" << s << "\"\n"; }
+  // Quoted and escaped as the config writer does (a path may hold a backslash or a quote).
+  void text(const char* key, const std::string& s) { line(key) << config::detail::format_string(s) << "\n"; }
   void choice(const char* key, const std::string& s, const std::vector<std::string>&) { text(key, s); }
   template <class F>
   void section(const char* key, F&& f) {

@@ -69,6 +69,23 @@ TEST(Scenario, EffectiveConfigurationRoundTrips) {
   EXPECT_EQ(a.to_yaml(), b.to_yaml());
 }
 
+// GIVEN a scenario whose texts hold a backslash and a double quote (a scripted mission's path;
+//       found by fuzz_scenario: the writer did not escape them, so its output did not load)
+// WHEN it is written and loaded again
+// THEN it loads, with the same texts
+TEST(Scenario, TextsWithBackslashesAndQuotesRoundTrip) {
+  const Scenario a = load_scenario_text(
+      "extends: default.yaml\nname: \"a \\\"b\\\" c\"\nmotion:\n  mode: scripted\n"
+      "  mission: ../../missions/ex\\mple\\..s/hover.yaml\n",
+      kScenarioDir + "mem.yaml");
+  EXPECT_EQ(a.name, "a \"b\" c");
+  EXPECT_NE(a.motion.mission.find("ex\\mple\\..s/hover.yaml"), std::string::npos) << a.motion.mission;
+  const Scenario b = load_scenario_text(a.to_yaml(), kScenarioDir + "again.yaml");
+  EXPECT_EQ(b.name, a.name);
+  EXPECT_EQ(b.motion.mission, a.motion.mission);
+  EXPECT_EQ(b.to_yaml(), a.to_yaml());
+}
+
 // Checks "FILE:LINE:COLUMN: KEY: ...DETAIL..." (common/config's format).
 void expect_error(const std::string& path, int line, const std::string& key, const std::string& detail) {
   const std::string e = error_of(path);
