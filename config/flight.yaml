@@ -1,5 +1,6 @@
 # Position-control stage of kestreld (daemon/flight/flight_options.h). Unknown keys are errors.
 odometry_timeout_s: 0.1      # older odometry is lost: the autopilot's hold takes over
+step_on_new_pose: true       # a fused camera pose runs a control step and sends its setpoint at once
 goto:                        # minimum-snap goto trajectory, then a hold at the goal
   max_speed_mps: 1.0
   max_accel_mps2: 1.0

@@ -26,6 +26,9 @@ max_vertical_speed_mps: 4
 
 # --- Rates
 setpoint_rate_hz: 50                    # 100 Hz failed on the real link
+# A setpoint computed on a fresh camera pose goes out at once (kestreld: flight.yaml
+# step_on_new_pose) and the stream continues a period after it, never two frames closer than this.
+setpoint_min_interval_s: 0.01
 # 00/10 codes per item: 0 off, 1 = 1 Hz, 2 = 10 Hz, 3 = 50 Hz, 4 = 100 Hz, 5 unchanged.
 # Items 0-11 at 50 Hz (the ETH config used lower rates for GPS, RC and status; the daemon wants
 # all of them for the estimator, the status and the authority logic).

@@ -83,6 +83,8 @@ struct EstimationNode::Impl {
   std::deque<double> truth_error_sq_m2;      // squared position errors, the last kWindow
   double truth_error_sq_sum_m2 = 0.0;
   bool odometry_due = false, vio_due = false;
+  bool new_pose = false;        // the last odometry returned holds a new VIO pose
+  uint64_t poses_applied_out = 0;  // the fusion's applied poses when odometry was last returned
   int64_t next_health_ns = 0, next_truth_ns = 0;
   std::optional<flight::Odometry> last_truth;
   double truth_error_m = NAN, truth_yaw_error_deg = NAN;
@@ -248,19 +250,30 @@ std::optional<flight::Odometry> EstimationNode::step(int64_t now_ns, const N1Tel
   if (m.truth) {
     if (auto o = m.truth->poll(now_ns)) m.last_truth = *o;
   }
-  if (t.sequence == m.telemetry_sequence) return std::nullopt;
-  m.telemetry_sequence = t.sequence;
-  if (!t.acceleration_valid || !t.angular_rate_valid || !t.attitude_valid) return std::nullopt;
-  // The N1's FRD body IMU turned into FLU (the driver's acc_zup / w_b_radps).
-  fusion::ImuSample u;
-  u.t_ns = t.stamp_ns;
-  u.accel_b_mps2 = t.acc_zup;
-  u.gyro_b_radps = t.w_b_radps;
-  if (!m.estimator->add_body_imu(u, t.q_w_b)) return std::nullopt;
+  bool moved = false;  // the fused state moved to a new autopilot IMU sample
+  if (t.sequence != m.telemetry_sequence) {
+    m.telemetry_sequence = t.sequence;
+    if (t.acceleration_valid && t.angular_rate_valid && t.attitude_valid) {
+      // The N1's FRD body IMU turned into FLU (the driver's acc_zup / w_b_radps).
+      fusion::ImuSample u;
+      u.t_ns = t.stamp_ns;
+      u.accel_b_mps2 = t.acc_zup;
+      u.gyro_b_radps = t.w_b_radps;
+      moved = m.estimator->add_body_imu(u, t.q_w_b);
+    }
+  }
+  // A VIO pose applied since the last odometry handed out (at its frame, or when the IMU
+  // reached a waiting one): the state changed without a new IMU sample.
+  const uint64_t applied = m.estimator->poses_applied();
+  m.new_pose = applied != m.poses_applied_out;
+  if (!moved && !m.new_pose) return std::nullopt;
   const fusion::FusionOutput out = m.estimator->output();
   if (!out.valid) return std::nullopt;
-  m.compare_with_truth(out);
-  m.odometry_due = true;
+  m.poses_applied_out = applied;
+  if (moved) {
+    m.compare_with_truth(out);
+    m.odometry_due = true;
+  }
   flight::Odometry o;
   o.stamp_ns = out.t_ns;
   o.p_w_b_m = out.state.p_w_b_m;
@@ -291,8 +304,10 @@ std::string EstimationNode::state_name() const {
 }
 
 int64_t EstimationNode::fused_image_stamp_ns() const {
-  return impl_->estimator->health().last_pose_t_ns;
+  return impl_->estimator->last_applied_pose_t_ns();
 }
+
+bool EstimationNode::last_odometry_has_new_pose() const { return impl_->new_pose; }
 
 safety::EstimatorHealth EstimationNode::safety_health() const {
   safety::EstimatorHealth h;

@@ -45,15 +45,19 @@ class EstimationNode {
   EstimationNode& operator=(const EstimationNode&) = delete;
 
   /// Runs the estimator on what arrived (VI queues, a new N1 broadcast). Returns the fused
-  /// odometry when it moved to a new autopilot IMU sample.
+  /// odometry when it moved to a new autopilot IMU sample or took in a new VIO pose
+  /// (last_odometry_has_new_pose()).
   std::optional<flight::Odometry> step(int64_t now_ns, const N1Telemetry& telemetry);
+  /// The odometry step() returned last holds a VIO pose the previous one did not.
+  bool last_odometry_has_new_pose() const;
   /// DDS output of this iteration (after the setpoint is written: off the latency path).
   void publish(int64_t now_ns);
   /// "" when take-off may go ahead, else why not (the supervisor's take-off gate).
   std::string takeoff_blocker() const;
   /// "waiting_static", "initialising", "tracking", "degraded".
   std::string state_name() const;
-  /// Exposure time of the newest frame whose VIO pose the fused state contains; -1 none.
+  /// Exposure time of the newest frame whose VIO pose the fused state contains (applied, not
+  /// waiting for the autopilot's IMU); -1 none.
   int64_t fused_image_stamp_ns() const;
   std::string description() const;
   /// What the safety stage watches (daemon/safety/estimator_health.h): initialised when the

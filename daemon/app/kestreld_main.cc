@@ -239,7 +239,8 @@ int run(const Args& args) {
   if (position) missions = std::make_unique<mission::MissionExecutor>(supervisor, *position);
   uint64_t mission_changes_published = ~uint64_t{0};
   int64_t next_mission_progress_ns = 0;
-  flight::LatencyWindow latency(500), solve_times(500), image_latency(500);  // 10 s at 50 Hz
+  // 10 s at 50 Hz (the image latency: one sample per camera frame, 16 s at 30 Hz).
+  flight::LatencyWindow latency(500), solve_times(500), image_latency(500);
   int64_t next_odometry_publish_ns = 0;
   struct Pending {  // the setpoint handed to the driver, waiting for its frame to be written
     int64_t odometry_stamp_ns = 0;
@@ -249,6 +250,7 @@ int run(const Args& args) {
   };
   Pending pending, last_read;
   bool have_pending = false;
+  int64_t last_image_counted_ns = -1;  // exposure of the newest image in image_latency
   dds::Participant participant;
   daemon::DdsBridge bridge(participant, args.vehicle);
   vi_args.drain = args.odometry != "vio";  // the estimator consumes the queues
@@ -290,7 +292,7 @@ int run(const Args& args) {
   uint64_t fence_change_count = ~uint64_t{0};  // the mission executor's, when its fence was set
   std::string fenced_mission;                  // whose fence is in force ("" none)
   uint64_t safety_pauses = 0;                  // missions paused by an engaged failsafe
-  constexpr int64_t kViPollNs = 2 * kNsPerMs;  // without lockstep: read the VI socket this often
+  constexpr int64_t kViPollNs = 2 * kNsPerMs;  // read the VI socket this often
 
   std::fprintf(stderr, "kestreld: vehicle %s, N1 on %s at %d baud, clock %s\n",
                args.vehicle.c_str(), args.n1_port.c_str(), args.baud,
@@ -328,6 +330,9 @@ int run(const Args& args) {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     } else if (lockstep) {
+      // The VI socket is read every kViPollNs of simulated time, as on the wall clock: a frame
+      // is processed within that of its arrival, not at the next setpoint slot.
+      if (vi) deadline = std::min(deadline, now + kViPollNs);
       if (deadline <= now) deadline = now + 1;
       lockstep->report_tx_bytes(time::LockstepStream::kN1Serial, port.tx_bytes_total());
       if (!lockstep->sleep_until_ns(deadline)) {
@@ -358,11 +363,16 @@ int run(const Args& args) {
       break;
     }
     now = clock->now_ns();
+    // The host time before this iteration's input is processed: the latency counts the VI
+    // stage, the VIO and the fusion too (in lockstep the simulated clock stands still meanwhile).
+    const int64_t input_mono_ns = time::monotonic_ns();
+    bool new_camera_pose = false;  // the fused state took in a camera pose: control at once
     if (vi) vi->step(now);
     if (estimation) {
       if (auto o = estimation->step(now, driver.telemetry())) {
         position->on_odometry(*o);
-        last_read = Pending{o->stamp_ns, now, time::monotonic_ns(), estimation->fused_image_stamp_ns()};
+        last_read = Pending{o->stamp_ns, now, input_mono_ns, estimation->fused_image_stamp_ns()};
+        new_camera_pose = estimation->last_odometry_has_new_pose() && position->options().step_on_new_pose;
       }
     }
 
@@ -372,7 +382,7 @@ int run(const Args& args) {
     if (truth) {
       if (auto o = truth->poll(now)) {
         position->on_odometry(*o);
-        last_read = Pending{o->stamp_ns, now, time::monotonic_ns()};
+        last_read = Pending{o->stamp_ns, now, input_mono_ns};
         if (o->stamp_ns >= next_odometry_publish_ns) {
           next_odometry_publish_ns = o->stamp_ns + kOdometryPublishPeriodNs;
           odometry_message = sim_truth_message(*o);  // published after the setpoint is written
@@ -486,9 +496,10 @@ int run(const Args& args) {
     }
     for (const auto& note : supervisor.take_notes()) std::fprintf(stderr, "kestreld: %s\n", note.c_str());
     if (position && supervisor.position_control_active()) {
-      if (auto out = position->step(now)) {
+      if (auto out = new_camera_pose ? position->step_now(now) : position->step(now)) {
         if (calib) calib->on_control_step(*out, driver.telemetry(), now);
         driver.set_attitude_setpoint(out->setpoint);
+        if (new_camera_pose) driver.send_setpoint_now();
         last_reference_w_m = out->reference.p_w_m;
         const bool calibrating = calib && calib->overriding();
         setpoints.publish(now, daemon::kFlagAttitudeThrust, calibrating,
@@ -549,7 +560,10 @@ int run(const Args& args) {
       // while the daemon computes, so the host clock measures that part).
       latency.add((pending.odometry_read_ns - pending.odometry_stamp_ns) +
                   (time::monotonic_ns() - pending.odometry_read_mono_ns));
-      if (pending.image_stamp_ns >= 0) {  // image exposure -> setpoint written, the same way
+      // Image exposure -> the first setpoint written whose state holds that image's pose, the
+      // same way: once per image (later setpoints on the same pose are not that image's latency).
+      if (pending.image_stamp_ns >= 0 && pending.image_stamp_ns > last_image_counted_ns) {
+        last_image_counted_ns = pending.image_stamp_ns;
         image_latency.add((pending.odometry_read_ns - pending.image_stamp_ns) +
                           (time::monotonic_ns() - pending.odometry_read_mono_ns));
       }

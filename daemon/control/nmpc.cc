@@ -180,6 +180,11 @@ double NonlinearMpc::evaluate_cost(const StateVector& x0, std::span<const InputV
 
 NmpcResult NonlinearMpc::solve(const StateVector& x0, std::span<const ReferencePoint> reference,
                                const Eigen::Vector3d& external_accel_w_mps2) {
+  return solve(x0, reference, external_accel_w_mps2, options_.control_period_s);
+}
+
+NmpcResult NonlinearMpc::solve(const StateVector& x0, std::span<const ReferencePoint> reference,
+                               const Eigen::Vector3d& external_accel_w_mps2, double since_last_solve_s) {
   const auto t_start = std::chrono::steady_clock::now();
   const int N = options_.horizon_steps;
   const double dt = options_.prediction_step_s;
@@ -211,10 +216,13 @@ NmpcResult NonlinearMpc::solve(const StateVector& x0, std::span<const ReferenceP
   const ModelParams params = options_.model_params(external_accel_w_mps2, yaw_rate);
   build_reference(x0, reference, params, &x_ref_, &u_ref_);
 
-  // Warm start: the previous solution shifted by one control period (linear interpolation
+  // Warm start: the previous solution shifted by the time since it (linear interpolation
   // between its knots, the last input held), or the feed-forward inputs.
   if (have_warm_start_) {
-    const double shift = options_.control_period_s / dt;
+    const double elapsed_s = std::isfinite(since_last_solve_s)
+                                 ? std::clamp(since_last_solve_s, 0.0, dt)
+                                 : options_.control_period_s;
+    const double shift = elapsed_s / dt;
     for (int k = 0; k < N; ++k) {
       const double t = k + shift;
       const int i = static_cast<int>(std::floor(t));

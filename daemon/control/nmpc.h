@@ -17,7 +17,8 @@
 // Yaw: yaw_rate = clamp(yaw_rate_ref + K_yaw wrap(yaw_ref - yaw), +-limit), held constant over
 // the horizon (eq. 6) and sent with the command.
 //
-// Each solve(): shift the previous input trajectory by control_period_s (warm start; the
+// Each solve(): shift the previous input trajectory by control_period_s (or the time since the
+// previous solve, when given; warm start; the
 // feed-forward inputs when there is none), simulate the model from the measured state with RK4
 // and its sensitivities (linearisation), build the QP in the input deviations and solve it with
 // RiccatiBoxQp (structure-exploiting, box constraints), return the first input. No I/O, no
@@ -89,6 +90,11 @@ class NonlinearMpc {
   // external_accel_w_mps2: F_ext / m from the disturbance observer.
   NmpcResult solve(const StateVector& x0, std::span<const ReferencePoint> reference,
                    const Eigen::Vector3d& external_accel_w_mps2);
+  // The same when the steps are not control_period_s apart (a step on a fresh camera pose
+  // between the periodic ones): the warm start is shifted by since_last_solve_s, clamped to
+  // [0, prediction_step_s].
+  NmpcResult solve(const StateVector& x0, std::span<const ReferencePoint> reference,
+                   const Eigen::Vector3d& external_accel_w_mps2, double since_last_solve_s);
 
   // Forget the warm start (the next solve starts from the feed-forward inputs).
   void reset();

@@ -123,6 +123,10 @@ class Estimator {
   const Transform& T_b_v() const { return T_b_v_; }
   const vio::VioFilter& vio() const { return vio_; }
   const fusion::FusionOptions& fusion_options() const { return fusion_options_; }
+  // Poses the fusion has applied so far (0 before it exists), and the stamp (exposure) of the
+  // newest one (-1 none): a pose waiting for the autopilot's IMU is not in the state yet.
+  uint64_t poses_applied() const { return fusion_ ? fusion_->health().poses_applied : 0; }
+  int64_t last_applied_pose_t_ns() const { return fusion_ ? fusion_->health().last_applied_pose_t_ns : -1; }
 
  private:
   bool imu_static() const;

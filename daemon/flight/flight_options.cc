@@ -40,6 +40,7 @@ void FlightOptions::validate() const {
 FlightOptions FlightOptions::load(config::Reader r) {
   FlightOptions o;
   o.odometry_timeout_s = r.optional<double>("odometry_timeout_s", o.odometry_timeout_s);
+  o.step_on_new_pose = r.optional<bool>("step_on_new_pose", o.step_on_new_pose);
   config::Reader g = r.optional_child("goto");
   o.goto_max_speed_mps = g.optional<double>("max_speed_mps", o.goto_max_speed_mps);
   o.goto_max_accel_mps2 = g.optional<double>("max_accel_mps2", o.goto_max_accel_mps2);
@@ -61,6 +62,7 @@ FlightOptions FlightOptions::load(config::Reader r) {
 
 void FlightOptions::save(config::Writer w) const {
   w.set("odometry_timeout_s", odometry_timeout_s);
+  w.set("step_on_new_pose", step_on_new_pose);
   config::Writer g = w.child("goto");
   g.set("max_speed_mps", goto_max_speed_mps);
   g.set("max_accel_mps2", goto_max_accel_mps2);

@@ -12,6 +12,10 @@ namespace kestrel::flight {
 struct FlightOptions {
   // Odometry older than this (at the control step) is lost: nothing is flown on it.
   double odometry_timeout_s = 0.1;
+  // A fused state that holds a new camera (VIO) pose runs a control step at once and its setpoint
+  // goes out at once (N1 driver send_setpoint_now), besides the periodic 50 Hz steps: the image
+  // reaches the autopilot without waiting for the next slot. false: periodic steps only.
+  bool step_on_new_pose = true;
   // Goto: minimum-snap trajectory from the current position (at rest) to the goal within these
   // limits (missions/trajectory), then a hold at the goal.
   double goto_max_speed_mps = 1.0;
@@ -33,7 +37,7 @@ struct FlightOptions {
 };
 
 // File format (all keys optional, unknown keys are errors):
-//   odometry_timeout_s
+//   odometry_timeout_s, step_on_new_pose
 //   goto: {max_speed_mps, max_accel_mps2, max_yaw_rate_radps, position_tolerance_m,
 //          yaw_tolerance_deg, settle_s}
 //   geofence: {min_height_m, max_height_m, max_distance_m}

@@ -89,6 +89,7 @@ void PositionController::engage(int64_t now_ns) {
   compensator_.reset();
   last_measurement_ns_ = -1;
   next_step_ns_ = now_ns;
+  last_step_ns_ = -1;
   within_since_ns_ = -1;
 }
 
@@ -239,6 +240,18 @@ std::optional<FlightOutput> PositionController::step(int64_t now_ns) {
   // The next step one period on; a late call re-anchors instead of bunching steps.
   next_step_ns_ = (next_step_ns_ >= 0 && now_ns - next_step_ns_ < period_ns_) ? next_step_ns_ + period_ns_
                                                                             : now_ns + period_ns_;
+  return control_step(now_ns);
+}
+
+std::optional<FlightOutput> PositionController::step_now(int64_t now_ns) {
+  if (mode_ == FlightMode::kOff || !odometry_fresh(now_ns)) return std::nullopt;
+  next_step_ns_ = now_ns + period_ns_;
+  return control_step(now_ns);
+}
+
+std::optional<FlightOutput> PositionController::control_step(int64_t now_ns) {
+  const double since_last_s = last_step_ns_ >= 0 ? time::to_s(now_ns - last_step_ns_) : time::to_s(period_ns_);
+  last_step_ns_ = now_ns;
   const Odometry& o = *odometry_;
   const Eigen::Vector3d rpy = rpy_of(o.q_w_b);
   control::ObserverMeasurement z;
@@ -265,7 +278,7 @@ std::optional<FlightOutput> PositionController::step(int64_t now_ns) {
   build_reference(now_ns);
   control::StateVector x0;
   x0 << o.p_w_b_m, o.v_w_b_mps, rpy;
-  const control::NmpcResult res = mpc_.solve(x0, reference_, observer_.external_accel_w_mps2());
+  const control::NmpcResult res = mpc_.solve(x0, reference_, observer_.external_accel_w_mps2(), since_last_s);
   last_input_ = control::ObserverInput{res.command.roll_cmd_rad, res.command.pitch_cmd_rad,
                                        res.command.thrust_mps2, res.command.yaw_rate_cmd_radps};
 

@@ -78,6 +78,10 @@ class PositionController final : public daemon::PositionControl {
   void on_odometry(const Odometry& odometry);
   /// One control step when due (every control_period_s) and engaged with fresh odometry.
   std::optional<FlightOutput> step(int64_t now_ns);
+  /// One control step now, due or not (the odometry holds a fresh camera pose): the periodic
+  /// steps continue one control_period_s after it; the MPC's warm start is shifted by the time
+  /// since the previous step. Nothing when off or the odometry is not fresh.
+  std::optional<FlightOutput> step_now(int64_t now_ns);
   /// Follows a trajectory starting at `start_ns` (then holds at its end).
   void follow(missions::Trajectory trajectory, int64_t start_ns);
 
@@ -137,7 +141,9 @@ class PositionController final : public daemon::PositionControl {
   int64_t trajectory_start_ns_ = 0;
   double trajectory_yaw_offset_rad_ = 0.0;  // goal yaw minus the trajectory's (unwrapped) end yaw
   std::vector<control::ReferencePoint> reference_;
+  std::optional<FlightOutput> control_step(int64_t now_ns);
   int64_t next_step_ns_ = -1;
+  int64_t last_step_ns_ = -1;  // the previous control step (the MPC's warm-start shift)
   int64_t last_measurement_ns_ = -1;
   control::ObserverInput last_input_;
   int64_t within_since_ns_ = -1;  // goal tolerances met continuously since

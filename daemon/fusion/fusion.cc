@@ -270,6 +270,7 @@ PoseStatus Fusion::apply(const PoseMeasurement& pose, int64_t t_meas_ns) {
       return PoseStatus::kRejectedInvalid;
     }
     ++health_.poses_applied;
+    health_.last_applied_pose_t_ns = pose.t_ns;
     health_.consecutive_rejections = 0;
   } else {
     note_rejection(status);

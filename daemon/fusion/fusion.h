@@ -72,6 +72,7 @@ struct FusionHealth {
   // Pose measurements.
   uint64_t poses_received = 0;
   uint64_t poses_applied = 0;
+  int64_t last_applied_pose_t_ns = -1;  // stamp (before the delay) of the newest pose in the state
   uint64_t poses_rejected_no_imu = 0;
   uint64_t poses_rejected_invalid = 0;
   uint64_t poses_rejected_out_of_order = 0;

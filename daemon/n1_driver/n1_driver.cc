@@ -128,6 +128,8 @@ struct N1Driver::Impl {
   int64_t setpoint_stamp_ns = 0;
   int64_t next_setpoint_ns = -1;
   int64_t setpoint_period_ns = 20'000'000;
+  int64_t last_setpoint_sent_ns = -1;  // the previous movement-control frame
+  bool send_now = false;               // send_setpoint_now() pending
 
   // Tasks.
   bool task_in_flight = false;
@@ -805,6 +807,18 @@ bool N1Driver::set_velocity_setpoint(const VelocitySetpoint& sp) {
 void N1Driver::clear_setpoint() {
   impl_->setpoint_kind = Impl::SetpointKind::kNone;
   impl_->next_setpoint_ns = -1;
+  impl_->send_now = false;
+}
+
+void N1Driver::send_setpoint_now() {
+  Impl& m = *impl_;
+  if (m.next_setpoint_ns < 0 || m.setpoint_kind == Impl::SetpointKind::kNone) return;  // not streaming
+  m.send_now = true;
+  const int64_t now = clock_.now_ns();
+  const int64_t earliest = m.last_setpoint_sent_ns < 0
+                               ? now
+                               : std::max(now, m.last_setpoint_sent_ns + options_.setpoint_min_interval_ns);
+  m.next_setpoint_ns = std::min(m.next_setpoint_ns, earliest);
 }
 
 void N1Driver::step_setpoints(int64_t now, std::vector<uint8_t>& out) {
@@ -812,6 +826,7 @@ void N1Driver::step_setpoints(int64_t now, std::vector<uint8_t>& out) {
   const bool in_control = status_.link == LinkState::kStreaming && status_.authority == AuthorityState::kInControl;
   if (!in_control || m.setpoint_kind == Impl::SetpointKind::kNone) {
     m.next_setpoint_ns = -1;
+    m.send_now = false;
     status_.setpoint_fresh = false;
     return;
   }
@@ -819,7 +834,9 @@ void N1Driver::step_setpoints(int64_t now, std::vector<uint8_t>& out) {
     m.next_setpoint_ns = now;  // (re)start the stream, or skip slots a late tick missed
   }
   if (now < m.next_setpoint_ns) return;
-  m.next_setpoint_ns += m.setpoint_period_ns;
+  // An early send (send_setpoint_now) re-phases the stream: the next slot is a period after it.
+  m.next_setpoint_ns = m.send_now ? now + m.setpoint_period_ns : m.next_setpoint_ns + m.setpoint_period_ns;
+  m.send_now = false;
   const bool fresh = now - m.setpoint_stamp_ns <= options_.setpoint_stale_ns;
   status_.setpoint_fresh = fresh;
   if (!fresh) {
@@ -848,6 +865,7 @@ void N1Driver::step_setpoints(int64_t now, std::vector<uint8_t>& out) {
   ++health_.setpoints_sent;
   if (clamped.any()) ++health_.setpoints_clamped;
   m.setpoint_times_ns.push_back(now);
+  m.last_setpoint_sent_ns = now;
   last_command_ = cmd;
 }
 

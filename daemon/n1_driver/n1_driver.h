@@ -27,7 +27,8 @@
 //   release_control(): 01/00 release ("in progress" 4 resends) -> kNoAuthority, no re-request.
 // Setpoints go out at setpoint_rate_hz (session 0, flag 0x2A or 0x48) only in kInControl and
 // only while the last setpoint is younger than setpoint_stale_ns: a stale setpoint stops the
-// stream and the N1 holds.
+// stream and the N1 holds. send_setpoint_now() sends the current one before its slot (not
+// closer than setpoint_min_interval_ns to the previous frame) and re-phases the stream from it.
 #pragma once
 
 #include <cstdint>
@@ -213,6 +214,10 @@ class N1Driver {
   bool set_velocity_setpoint(const VelocitySetpoint& sp);
   /// Stops the stream at once (the N1 holds).
   void clear_setpoint();
+  /// The current setpoint holds new information (a control step on a fresh camera pose): the
+  /// next tick() writes it at once, at least setpoint_min_interval after the previous frame, and
+  /// the stream continues one period after it. No effect while the stream does not run.
+  void send_setpoint_now();
 
   // --- authority and tasks ---
   /// Asks for control authority (and keeps wanting it: re-requests per the state machine).

@@ -76,6 +76,8 @@ void N1DriverOptions::validate() const {
   for (const auto& [name, value] : periods) require(value >= 0, std::string(name) + " must be >= 0");
   require(link_loss_timeout_ns > 0, "link_loss_timeout must be > 0");
   require(setpoint_stale_ns > 0, "setpoint_stale must be > 0");
+  require(setpoint_min_interval_ns >= 0 && setpoint_min_interval_ns <= 1'000'000'000,
+          "setpoint_min_interval must be in [0, 1] s");
 }
 
 N1DriverOptions N1DriverOptions::load(config::Reader r) {
@@ -110,6 +112,9 @@ N1DriverOptions N1DriverOptions::load(config::Reader r) {
   o.max_vertical_speed_mps = r.required<double>("max_vertical_speed_mps", Range(0.0, 4.0, true));
 
   o.setpoint_rate_hz = r.required<double>("setpoint_rate_hz", Range(0.0, 100.0, true));
+  if (r.has("setpoint_min_interval_s")) {
+    o.setpoint_min_interval_ns = seconds_key(r, "setpoint_min_interval_s", Range(0.0, 1.0));
+  }
   const auto codes = r.required<std::vector<int>>("broadcast_frequency_codes", Range(0, 5));
   if (codes.size() != o.broadcast_frequency_codes.size()) {
     throw r.error("broadcast_frequency_codes", "needs 16 codes (one per item), got " + std::to_string(codes.size()));
@@ -184,6 +189,7 @@ void N1DriverOptions::save(config::Writer w) const {
   w.set("obtain_control_on_start", obtain_control_on_start);
   w.set("reacquire_on_mode_f", reacquire_on_mode_f);
   w.set("setpoint_stale_s", Ns(setpoint_stale_ns));
+  w.set("setpoint_min_interval_s", Ns(setpoint_min_interval_ns));
 }
 
 std::string N1DriverOptions::to_yaml() const {

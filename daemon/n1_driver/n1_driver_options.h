@@ -41,6 +41,10 @@ struct N1DriverOptions {
 
   // --- Rates.
   double setpoint_rate_hz = 50.0;      // movement-control stream (100 Hz failed on the real link)
+  // send_setpoint_now() (a setpoint that holds new information, e.g. a fresh camera pose) goes
+  // out at once and re-phases the stream, but never sooner than this after the previous frame
+  // (the link's burst limit) [ns].
+  int64_t setpoint_min_interval_ns = 10'000'000;
   // Broadcast frequency code per item (00/10): 0 off, 1 = 1 Hz, 2 = 10 Hz, 3 = 50 Hz, 4 = 100 Hz,
   // 5 unchanged. The M100 uses items 0-11; the rest stay 0.
   std::array<uint8_t, 16> broadcast_frequency_codes = {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0, 0, 0, 0};

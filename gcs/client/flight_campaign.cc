@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <tuple>
 
 #include "common/dds/names.h"
 #include "common/dds/participant.h"
@@ -224,6 +225,8 @@ std::string file_name_of(const std::string& name) {
 struct LogExtras {
   std::vector<std::pair<std::int64_t, int>> states;
   std::vector<std::pair<std::int64_t, Eigen::Vector3d>> air_force_N, observer_force_N;
+  // kestrel/status: (stamp, image latency p50, p99 [ms]) where the daemon had samples.
+  std::vector<std::tuple<std::int64_t, double, double>> image_latency_ms;
 };
 
 LogExtras read_extras(const std::string& log_path, const std::string& vehicle) {
@@ -235,10 +238,17 @@ LogExtras read_extras(const std::string& log_path, const std::string& vehicle) {
   const std::string progress = prefix + std::string(msgs::topics::kMissionProgress);
   const std::string air = prefix + std::string(msgs::topics::kSimAirForce);
   const std::string observer = prefix + std::string(msgs::topics::kExternalWrench);
+  const std::string status = prefix + std::string(msgs::topics::kStatus);
   while (reader.next_message(m)) {
     const std::string& topic = m.channel->topic;
     try {
-      if (topic == progress) {
+      if (topic == status) {
+        auto st = dds::deserialize<msgs::VehicleStatus>(m.message->data);
+        if (st->image_latency_samples > 0 && std::isfinite(st->image_latency_p50_ms)) {
+          out.image_latency_ms.emplace_back(dds::from_ros_time(st->header.stamp), st->image_latency_p50_ms,
+                                            st->image_latency_p99_ms);
+        }
+      } else if (topic == progress) {
         auto p = dds::deserialize<msgs::MissionProgress>(m.message->data);
         out.states.emplace_back(dds::from_ros_time(p->header.stamp), p->state);
       } else if (topic == air || topic == observer) {
@@ -511,6 +521,18 @@ void evaluate_flight_log(ExperimentResult& r, double window_from_s, double windo
   r.control = review::compare(v.reference, v.ground_truth, from, to);
   r.air_force_true_N = mean_horizontal_N(extras.air_force_N, from, to);
   r.air_force_observer_N = mean_horizontal_N(extras.observer_force_N, from, to);
+  {
+    std::vector<double> p50;
+    for (const auto& [t, a, b] : extras.image_latency_ms) {
+      if (t < from || t > to) continue;
+      p50.push_back(a);
+      r.image_latency_p99_ms = std::isnan(r.image_latency_p99_ms) ? b : std::max(r.image_latency_p99_ms, b);
+    }
+    if (!p50.empty()) {
+      std::nth_element(p50.begin(), p50.begin() + p50.size() / 2, p50.end());
+      r.image_latency_p50_ms = p50[p50.size() / 2];
+    }
+  }
   if (v.estimate.present()) r.estimation = review::compare(v.estimate, v.ground_truth, from, to);
   // Path and drift over the whole mission (take-off to landed).
   double length = 0;
@@ -596,6 +618,8 @@ nlohmann::json to_json(const FlightCampaignResult& r) {
                        {"drift_m", num(rounded(e.drift_m))},
                        {"air_force_N", {{"simulated", num(rounded(e.air_force_true_N))},
                                         {"observer", num(rounded(e.air_force_observer_N))}}},
+                       {"image_latency_ms", {{"p50", num(rounded(e.image_latency_p50_ms))},
+                                             {"p99", num(rounded(e.image_latency_p99_ms))}}},
                        {"reference_samples", e.control.samples},
                        {"estimate_samples", e.estimation.samples},
                        {"messages", e.messages}});
@@ -684,6 +708,24 @@ std::string format_flight_campaign(const FlightCampaignResult& r) {
                   e.air_force_observer_N, e.air_force_true_N,
                   100.0 * (e.air_force_observer_N - e.air_force_true_N) / e.air_force_true_N);
     out += line;
+  }
+  {
+    // kestreld's exposure -> setpoint latency (its status, over each flight's window).
+    std::vector<double> p50;
+    double p99 = NAN;
+    for (const ExperimentResult& e : r.experiments) {
+      if (!e.error.empty() || std::isnan(e.image_latency_p50_ms)) continue;
+      p50.push_back(e.image_latency_p50_ms);
+      p99 = std::isnan(p99) ? e.image_latency_p99_ms : std::max(p99, e.image_latency_p99_ms);
+    }
+    if (!p50.empty()) {
+      std::sort(p50.begin(), p50.end());
+      std::snprintf(line, sizeof line,
+                    "\nImage exposure -> setpoint written (kestreld, every flight): p50 %.1f ms (median of the "
+                    "flights, range %.1f-%.1f), p99 %.1f ms (worst flight)\n",
+                    p50[p50.size() / 2], p50.front(), p50.back(), p99);
+      out += line;
+    }
   }
   for (const ExperimentResult& e : r.experiments) {
     if (e.task != "square") continue;

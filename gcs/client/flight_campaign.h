@@ -79,6 +79,9 @@ struct ExperimentResult {
   // Mean horizontal force over the window [N]: the simulator's (sim/air_force) and the
   // disturbance observer's estimate (control/external_wrench); NaN when not in the log.
   double air_force_true_N = NAN, air_force_observer_N = NAN;
+  // kestreld's image exposure -> setpoint latency (kestrel/status) over the window, VIO flights:
+  // the median of the status messages' p50 and the largest of their p99 [ms]; NaN without.
+  double image_latency_p50_ms = NAN, image_latency_p99_ms = NAN;
   double wall_s = 0;
   std::uint64_t messages = 0;
 };

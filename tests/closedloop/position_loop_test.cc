@@ -158,6 +158,63 @@ TEST(PositionLoop, ObserverForceMatchesTheFanForceAndHoverStaysBounded) {
   EXPECT_LE(rms, 0.02);
 }
 
+// GIVEN the vehicle sent on the 2 m step in calm air, the stage fed odometry every physics step
+// WHEN besides its 50 Hz steps it steps at once on every "camera pose" (30 Hz, step_now), the
+//      setpoint applied when computed
+// THEN the periodic steps restart a period after each extra one (every step within 20 ms of the
+//      previous, about 60 steps a second), and the flight is as good as on the 50 Hz steps alone:
+//      reached, final error <= 0.1 m, overshoot <= 0.1 m, hover RMS afterwards <= 0.01 m
+TEST(PositionLoop, ExtraStepsOnCameraPosesKeepTheScheduleAndTheFlight) {
+  Loop loop("sim/scenarios/hover_indoor.yaml", {0.0, 0.0, 1.2});
+  loop.controller.hold_at({0.0, 0.0, 1.2}, 0.0, loop.vehicle.now_ns());
+  loop.run_for(3.0);
+  std::string why;
+  ASSERT_TRUE(loop.controller.go_to({2.0, 0.0, 1.2}, 0.0, loop.vehicle.now_ns(), &why)) << why;
+  const int64_t start_ns = loop.vehicle.now_ns();
+  int64_t next_pose_ns = start_ns, last_step_ns = -1, max_gap_ns = 0;
+  int steps = 0, extra = 0;
+  double max_x = -1e9, sum2 = 0.0;
+  int n = 0;
+  bool reached = false;
+  const int64_t end_ns = start_ns + 20'000'000'000LL;
+  while (loop.vehicle.now_ns() < end_ns) {
+    const int64_t now = loop.vehicle.now_ns();
+    loop.controller.on_odometry(loop.odometry());
+    const bool pose = now >= next_pose_ns;
+    if (pose) next_pose_ns += 33'333'333;
+    if (auto out = pose ? loop.controller.step_now(now) : loop.controller.step(now)) {
+      const daemon::MovementCommand c = daemon::attitude_command(out->setpoint, loop.driver, nullptr);
+      loop.vehicle.movement_control(c.flag, c.x, c.y, c.z, c.yaw, now);
+      if (last_step_ns >= 0) max_gap_ns = std::max(max_gap_ns, now - last_step_ns);
+      last_step_ns = now;
+      ++steps;
+      extra += pose;
+    }
+    loop.vehicle.step();
+    const sim::TruthSample t = sim::truth_sample(loop.vehicle);
+    max_x = std::max(max_x, t.p_w_b_m.x());
+    reached = reached || loop.controller.goal_reached(loop.vehicle.now_ns());
+    if (loop.vehicle.now_ns() >= end_ns - 5'000'000'000LL) {
+      sum2 += (t.p_w_b_m - Eigen::Vector3d(2.0, 0.0, 1.2)).squaredNorm();
+      ++n;
+    }
+  }
+  const sim::TruthSample end = sim::truth_sample(loop.vehicle);
+  const double final_error = (end.p_w_b_m - Eigen::Vector3d(2.0, 0.0, 1.2)).norm();
+  const double rms = std::sqrt(sum2 / n);
+  std::printf("2 m step with steps on 30 Hz poses: %d steps in 20 s (%d on poses), largest gap %.1f ms, "
+              "final error %.4f m, overshoot %.4f m, last 5 s RMS %.4f m\n",
+              steps, extra, max_gap_ns * 1e-6, final_error, max_x - 2.0, rms);
+  EXPECT_LE(max_gap_ns, 20'000'000);
+  EXPECT_GE(extra, 590);
+  EXPECT_GE(steps, 20 * 55);
+  EXPECT_LE(steps, 20 * 70);
+  EXPECT_TRUE(reached);
+  EXPECT_LE(final_error, 0.1);
+  EXPECT_LE(max_x - 2.0, 0.1);
+  EXPECT_LE(rms, 0.01);
+}
+
 // GIVEN the stage holding
 // WHEN the odometry stops (no new sample for longer than odometry_timeout_s)
 // THEN it stops producing setpoints and reports the odometry stale

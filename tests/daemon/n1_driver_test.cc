@@ -283,6 +283,58 @@ TEST_F(N1DriverTest, SetpointStreamIs50HzAndStopsWhenStale) {
   EXPECT_EQ(peer.movement_times().size(), after.size() + 1);
 }
 
+// GIVEN the 50 Hz stream running
+// WHEN a setpoint computed on a fresh camera pose asks to go out at once (30 Hz, between slots)
+// THEN it is written in the same loop step, the stream continues one period after it, and no
+//      two frames are closer than setpoint_min_interval (a pose 5 ms after a frame waits 5 ms)
+TEST_F(N1DriverTest, SendNowWritesAtOnceAndRephasesTheStream) {
+  make_driver();
+  ASSERT_TRUE(run_until([&] { return in_control_and_streaming(); }, 2'000 * kMs));
+  const AttitudeThrustSetpoint sp{1.0 * kRadPerDeg, 0.0, 28.4, 0.0};
+  ASSERT_TRUE(driver->set_attitude_setpoint(sp));
+  run_for(60 * kMs);  // (the setpoint is stale after 100 ms: each phase below sets it again)
+  const std::size_t streamed = peer.movement_times().size();
+  ASSERT_GT(streamed, 2u);
+  ASSERT_TRUE(driver->set_attitude_setpoint(sp));
+  ASSERT_TRUE(run_until([&] { return peer.movement_times().size() > streamed; }, 25 * kMs));  // a frame now
+  const std::size_t before = peer.movement_times().size();
+  const int64_t last_ns = peer.movement_times().back();
+  ASSERT_EQ(last_ns, clock.now_ns());
+  // 10 ms after the last frame (half a period): sent in this step, not at the slot.
+  while (clock.now_ns() < last_ns + 10 * kMs - kStepNs) step();
+  ASSERT_EQ(peer.movement_times().size(), before);
+  ASSERT_TRUE(driver->set_attitude_setpoint(sp));
+  driver->send_setpoint_now();
+  step();
+  ASSERT_EQ(peer.movement_times().size(), before + 1);
+  const int64_t early_ns = peer.movement_times().back();
+  EXPECT_EQ(early_ns, last_ns + 10 * kMs);
+  // The stream goes on a period after the early frame.
+  ASSERT_TRUE(driver->set_attitude_setpoint(sp));
+  run_for(45 * kMs);
+  const auto times = peer.movement_times();
+  ASSERT_GE(times.size(), before + 3);
+  EXPECT_EQ(times[before + 1] - early_ns, 20 * kMs);
+  EXPECT_EQ(times[before + 2] - times[before + 1], 20 * kMs);
+  // 5 ms after a frame: held to the 10 ms minimum interval.
+  const int64_t frame_ns = times.back();
+  while (clock.now_ns() < frame_ns + 5 * kMs) step();
+  const std::size_t n = peer.movement_times().size();
+  driver->set_attitude_setpoint(sp);
+  driver->send_setpoint_now();
+  step();
+  EXPECT_EQ(peer.movement_times().size(), n);  // 7.5 ms: not yet
+  step();
+  ASSERT_EQ(peer.movement_times().size(), n + 1);
+  EXPECT_EQ(peer.movement_times().back() - frame_ns, 10 * kMs);
+  // Not streaming (no setpoint): nothing is sent.
+  driver->clear_setpoint();
+  const std::size_t m = peer.movement_times().size();
+  driver->send_setpoint_now();
+  run_for(50 * kMs);
+  EXPECT_EQ(peer.movement_times().size(), m);
+}
+
 TEST_F(N1DriverTest, ClampedAndRejectedSetpointsAreCounted) {
   make_driver();
   ASSERT_TRUE(run_until([&] { return in_control_and_streaming(); }, 2'000 * kMs));
