@@ -315,10 +315,12 @@ int run(const Args& args) {
       std::fprintf(stderr, "kestreld: lockstep: mission started, simulated time runs\n");
     }
     // With the estimator in the loop, ready also means it may take off (static start-up done,
-    // initialised): the simulated time runs until then.
+    // initialised): the simulated time runs until then, and until the position controller has
+    // the fused state (the estimator may be ready a frame before its first state is handed out).
     const bool mission_hold = !mission_hold_released && driver.in_control() &&
                               driver.link_state() == daemon::LinkState::kStreaming &&
-                              (!estimation || estimation->takeoff_blocker().empty());
+                              (!estimation || (estimation->takeoff_blocker().empty() &&
+                                               position && position->odometry_fresh(now)));
     if (mission_hold) {
       // Simulated time stands still (the simulator waits at its barrier); commands, uploads and
       // their acks are served on the host clock. The status goes out once at the hold's start,

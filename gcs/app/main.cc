@@ -563,6 +563,8 @@ int main(int argc, char** argv) {
                        "Campaign: folder of the flight logs (MCAP), missions and campaign.json "
                        "(default campaign-<odometry>[-quick])");
   demo_cmd->add_option("--jobs", demo.flights.jobs, "Campaign: flights at once")->capture_default_str();
+  demo_cmd->add_option("--only", demo.flights.only,
+                       "Campaign: fly only these experiments (repeatable: hover/indoor, step/outdoor, square, ...)");
   demo_cmd->add_option("--vio-config", demo.flights.vio_config,
                        "Campaign with --odometry vio: one VIO parameter set for every flight (default: "
                        "config/vio_indoor.yaml indoors, config/vio_outdoor.yaml outdoors)")

@@ -488,6 +488,20 @@ std::optional<std::string> FlightCampaignOptions::validate() const {
   if (out_dir.empty()) return "an output folder is needed";
   if (!fs::is_directory(root_dir + "/missions/examples")) return "no missions/examples in '" + root_dir + "'";
   if (!(experiment_timeout_s > 0)) return "the experiment timeout must be > 0 s";
+  for (const std::string& name : only) {
+    const bool known = name == "square" || [&] {
+      for (const char* task : kTasks) {
+        for (const char* cond : kConditions) {
+          if (name == std::string(task) + "/" + cond) return true;
+        }
+      }
+      return false;
+    }();
+    if (!known) {
+      return "--only: no experiment '" + name + "' (TASK/CONDITION with TASK hover, step, trajectory and "
+             "CONDITION indoor, indoor_wind, outdoor; or square)";
+    }
+  }
   return std::nullopt;
 }
 
@@ -670,7 +684,9 @@ std::string format_flight_campaign(const FlightCampaignResult& r) {
         for (const char* c : kConditions) {
           const ExperimentResult* e = by.count(task) && by[task].count(c) ? by[task][c] : nullptr;
           char cell[64];
-          if (!e || !e->error.empty()) {
+          if (!e) {
+            std::snprintf(cell, sizeof cell, "(not flown)");  // --only
+          } else if (!e->error.empty()) {
             std::snprintf(cell, sizeof cell, "FAILED");
           } else {
             const review::RmsTable& t = control ? e->control : e->estimation;

@@ -3,9 +3,9 @@
 #
 # The paper gives neither its goals nor its hold times, and a step task's RMS grows with the jump
 # (it includes the transient). The jumps here follow the paper's per-axis figures (indoor: x 0.155,
-# y 0.125, z 0.122 m, yaw 3.66 deg): the root-sum-square of the jumps is largest in x (2.1 m), then
-# y (1.9 m) and z (1.4 m); yaw jumps are 5-20 deg (root-sum-square 33 deg). Every goal is within
-# 1.2 m of the take-off point horizontally and between 1.0 and 1.8 m high.
+# y 0.125, z 0.122 m, yaw 3.66 deg; outdoor z 0.049 m): the root-sum-square of the jumps is largest
+# in x (2.1 m), then y (1.9 m), z (0.9 m); yaw jumps are 5-20 deg (root-sum-square 33 deg). Every
+# goal is within 1.2 m of the take-off point horizontally and between 1.0 and 1.5 m high.
 name: step_response
 description: Position and yaw steps exciting all axes, 10 s each.
 frame: world
@@ -21,9 +21,9 @@ geofence:
   breach_action: land
 waypoints:
   - {x: 0.0, y: 0.0, z: 1.0, yaw_deg: 0, hold_s: 5}
-  - {x: 1.0, y: 0.6, z: 1.8, yaw_deg: 15, hold_s: 10}
+  - {x: 1.0, y: 0.6, z: 1.5, yaw_deg: 15, hold_s: 10}
   - {x: 0.0, y: 0.0, z: 1.0, yaw_deg: 0, hold_s: 10}
-  - {x: -1.0, y: 0.8, z: 1.6, yaw_deg: -15, hold_s: 10}
+  - {x: -1.0, y: 0.8, z: 1.4, yaw_deg: -15, hold_s: 10}
   - {x: 0.2, y: -0.6, z: 1.0, yaw_deg: 5, hold_s: 10}
   - {x: 0.0, y: 0.0, z: 1.0, yaw_deg: 0, hold_s: 10}
 end_action: land
