@@ -1,5 +1,6 @@
 # kestreld's estimator (daemon/estimation/estimator.h): start-up and health of VIO + fusion.
-# Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default);
+# Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default, and
+# anchor_tilt_from_autopilot, false by default);
 # unknown keys are errors.
 static:                      # the VI-sensor IMU must be still before the VIO starts
   window_s: 1.0              # [s] this long
@@ -14,3 +15,6 @@ initial_p_w_b_m: [0.0, 0.0, 0.0]  # [m] the body in the world at start-up (the t
 body_imu_buffer: 100         # autopilot IMU samples kept until the fusion starts (2 s at 50 Hz)
 start_camera_depth_m: 0.106  # [m] the ground below the camera at start-up, on the legs (M100 + ZR300,
                              # vehicle-and-sensor facts): the VIO's first features start there (0: off)
+anchor_tilt_from_autopilot: true  # the odometry frame's tilt from the autopilot's attitude at the first
+                             # VIO pose (MSF: q_wv from the core IMU's gravity), not from the VI
+                             # sensor's uncalibrated accelerometer (false: o gravity-aligned by the VIO)

@@ -76,6 +76,7 @@ EstimatorOptions EstimatorOptions::load(config::Reader r) {
   o.initial_p_w_b_m = r.optional<Eigen::Vector3d>("initial_p_w_b_m", o.initial_p_w_b_m, Range{});
   o.body_imu_buffer = r.optional<int>("body_imu_buffer", o.body_imu_buffer, Range::at_least(2.0));
   o.start_camera_depth_m = r.optional<double>("start_camera_depth_m", o.start_camera_depth_m, Range::at_least(0.0));
+  o.anchor_tilt_from_autopilot = r.optional<bool>("anchor_tilt_from_autopilot", o.anchor_tilt_from_autopilot);
   o.validate();
   return o;
 }
@@ -92,6 +93,7 @@ void EstimatorOptions::save(config::Writer w) const {
   h.set("max_recent_nis", max_recent_nis);
   w.set("initial_p_w_b_m", initial_p_w_b_m);
   w.set("start_camera_depth_m", start_camera_depth_m);
+  w.set("anchor_tilt_from_autopilot", anchor_tilt_from_autopilot);
   w.set("body_imu_buffer", body_imu_buffer);
 }
 
@@ -197,12 +199,14 @@ std::optional<vio::FrameReport> Estimator::add_image(const vio::ImageView& image
 }
 
 void Estimator::anchor_and_start_fusion(const vio::Odometry& first) {
-  // Rotation: o is gravity-aligned, so T_w_o is a yaw and a translation (see the header).
+  // Rotation: the autopilot's attitude in full, or only its yaw with o gravity-aligned (header).
   const Eigen::Matrix3d R_w_b = q_w_b_autopilot_.toRotationMatrix();
   const Eigen::Matrix3d R_w_v0 = R_w_b * T_b_v_.rotation_matrix();
   const Eigen::Matrix3d R_o_v0 = first.q_o_v.toRotationMatrix();
-  const double yaw = yaw_of(R_w_v0 * R_o_v0.transpose());
-  const Eigen::Quaterniond q_w_o(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond q_w_o =
+      options_.anchor_tilt_from_autopilot
+          ? Eigen::Quaterniond(R_w_v0 * R_o_v0.transpose()).normalized()
+          : Eigen::Quaterniond(Eigen::AngleAxisd(yaw_of(R_w_v0 * R_o_v0.transpose()), Eigen::Vector3d::UnitZ()));
   const Eigen::Vector3d p_w_v0 = options_.initial_p_w_b_m + R_w_b * T_b_v_.translation();
   const Eigen::Vector3d p_w_o = p_w_v0 - q_w_o * first.p_o_v_m;
   T_w_o_ = Transform(q_w_o, p_w_o);

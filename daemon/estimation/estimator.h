@@ -64,6 +64,14 @@ struct EstimatorOptions {
   // set_start_scene_depth_m), not at its initial depth for the flight height, which lost them
   // at lift-off in wind. 0: off.
   double start_camera_depth_m = 0.0;
+  // Where the odometry frame's tilt in w comes from when it is anchored (step 2 above):
+  //   false: the VIO's own gravity (o gravity-aligned, T_w_o a yaw): the VI sensor's uncalibrated
+  //          accelerometer bias at start-up becomes a constant tilt error of the fused attitude
+  //          (bias / g) and a position error (height x tilt) while hovering, where no motion
+  //          separates the two;
+  //   true:  the autopilot's attitude (its calibrated IMU's gravity): R_w_o = R_w_b R_b_v R_o_v0^T
+  //          in full, as MSF initialises its world-vision rotation from the core IMU's gravity.
+  bool anchor_tilt_from_autopilot = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -76,6 +84,7 @@ struct EstimatorOptions {
 //   initial_p_w_b_m: [x, y, z]
 //   body_imu_buffer: N
 //   start_camera_depth_m: 0.106
+//   anchor_tilt_from_autopilot: true
 EstimatorOptions load_estimator_options(const std::string& path);
 EstimatorOptions parse_estimator_options(const std::string& yaml_text,
                                          const std::string& source_name = "<estimator options>");

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "common/camera/camera_model.h"
@@ -23,16 +24,19 @@ Transform sim_T_b_v() {
 }
 
 struct Rig {
+  explicit Rig(EstimatorOptions options = {})
+      : est(options, vio::VioOptions{}, fusion::FusionOptions{}, camera::zr300_fisheye_intrinsics(), T_b_v,
+            Transform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.009, 0.0, 0.0))) {}
   Transform T_b_v = sim_T_b_v();
   Eigen::Quaterniond q_w_b{Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ())};
-  Estimator est{EstimatorOptions{}, vio::VioOptions{}, fusion::FusionOptions{},
-                camera::zr300_fisheye_intrinsics(), T_b_v,
-                Transform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.009, 0.0, 0.0))};
+  Estimator est;
   std::vector<uint8_t> pixels = std::vector<uint8_t>(640 * 480, 128);
+  Eigen::Vector3d accel_bias_v_mps2 = Eigen::Vector3d::Zero();  // the VI IMU's (uncalibrated)
 
   // A still VI IMU (200 Hz) from t0 to t1; with `shake`, a gyro that swings +-0.2 rad/s at 2 Hz.
   void vi_imu(time_ns t0, time_ns t1, bool shake = false) {
-    const Eigen::Vector3d f_v = T_b_v.rotation().conjugate() * Eigen::Vector3d(0, 0, 9.81);
+    const Eigen::Vector3d f_v =
+        T_b_v.rotation().conjugate() * Eigen::Vector3d(0, 0, 9.81) + accel_bias_v_mps2;
     for (time_ns t = t0; t <= t1; t += 5 * kMs) {
       vio::ImuSample s;
       s.t_ns = t;
@@ -65,19 +69,21 @@ TEST(EstimatorOptions, ParseAndErrors) {
   const EstimatorOptions o = parse_estimator_options(
       "static: {window_s: 0.5, block_s: 0.05, gyro_radps: 0.02, accel_mps2: 0.2}\n"
       "health: {min_tracked_features: 5, max_pose_age_s: 0.3, max_recent_nis: 40}\n"
-      "initial_p_w_b_m: [1, 2, 0]\nbody_imu_buffer: 50\n");
+      "initial_p_w_b_m: [1, 2, 0]\nbody_imu_buffer: 50\nanchor_tilt_from_autopilot: true\n");
   EXPECT_DOUBLE_EQ(o.static_window_s, 0.5);
   EXPECT_DOUBLE_EQ(o.static_block_s, 0.05);
   EXPECT_EQ(o.min_tracked_features, 5);
   EXPECT_DOUBLE_EQ(o.max_recent_nis, 40.0);
   EXPECT_EQ(o.initial_p_w_b_m, Eigen::Vector3d(1, 2, 0));
   EXPECT_EQ(o.body_imu_buffer, 50);
+  EXPECT_TRUE(o.anchor_tilt_from_autopilot);
   EXPECT_THROW(parse_estimator_options("static: {windw_s: 1}\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("health: {max_pose_age_s: -1}\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("static: {window_s: 0.1, block_s: 0.2}\n"), std::invalid_argument);
   // Round trip through the writer.
   const EstimatorOptions back = parse_estimator_options(config::to_yaml(o));
   EXPECT_DOUBLE_EQ(back.static_gyro_radps, o.static_gyro_radps);
+  EXPECT_TRUE(back.anchor_tilt_from_autopilot);
 }
 
 // GIVEN a VI IMU that swings, then stands still
@@ -108,6 +114,41 @@ TEST(Estimator, WaitsForStillnessThenAnchorsTheVioFrameInTheWorld) {
   // o stays gravity-aligned: T_w_o is a yaw.
   const Eigen::Vector3d z = r.est.T_w_o().rotation() * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(z.z(), 1.0, 1e-9);
+}
+
+// GIVEN the vehicle level on the ground (autopilot attitude: level, yaw 0.5 rad) and a VI-sensor
+//       accelerometer with a 0.06 m/s^2 bias across its gravity (the VIO's gravity tilted 0.35 deg)
+// WHEN the VIO initialises and o is anchored, with the tilt from the VIO and from the autopilot
+// THEN from the VIO: o is gravity-aligned and the body starts tilted by bias / g; from the
+//      autopilot (MSF's q_wv from the core IMU): the body starts at the autopilot's attitude
+TEST(Estimator, AnchorsTheTiltFromTheAutopilotWhenAsked) {
+  double tilt_deg[2] = {0.0, 0.0};
+  for (const bool from_autopilot : {false, true}) {
+    EstimatorOptions o;
+    o.anchor_tilt_from_autopilot = from_autopilot;
+    Rig r(o);
+    r.accel_bias_v_mps2 = Eigen::Vector3d(0.06, 0.0, 0.0);
+    r.vi_imu(0, 1200 * kMs);
+    for (time_ns t = 0; t <= 1200 * kMs; t += 20 * kMs) r.body_imu(t);
+    ASSERT_TRUE(r.image(1200 * kMs).has_value());
+    ASSERT_TRUE(r.est.vio().initialised());
+    const auto T_o_b = r.est.T_o_b();
+    ASSERT_TRUE(T_o_b.has_value());
+    const Transform T_w_b = r.est.T_w_o() * *T_o_b;
+    // The body at the start point; with the VIO's tilt, off by the lever arm (0.1 m) x the tilt.
+    EXPECT_LT(T_w_b.translation().norm(), from_autopilot ? 1e-6 : 1e-3) << T_w_b.translation().transpose();
+    tilt_deg[from_autopilot] = T_w_b.rotation().angularDistance(r.q_w_b) * 180.0 / M_PI;
+    const Eigen::Vector3d z = r.est.T_w_o().rotation() * Eigen::Vector3d::UnitZ();
+    if (from_autopilot) {
+      EXPECT_GT(1.0 - z.z(), 1e-6);  // o is tilted in w by the VIO's gravity error
+    } else {
+      EXPECT_NEAR(z.z(), 1.0, 1e-9);
+    }
+  }
+  std::printf("body's initial attitude error: tilt from the VIO %.3f deg, from the autopilot %.6f deg\n",
+              tilt_deg[0], tilt_deg[1]);
+  EXPECT_NEAR(tilt_deg[0], std::atan(0.06 / 9.81) * 180.0 / M_PI, 0.05);
+  EXPECT_LT(tilt_deg[1], 1e-4);
 }
 
 }  // namespace
