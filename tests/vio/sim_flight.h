@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -147,6 +148,23 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   // camera pose to the simulated ground z = 0), the accelerometer bias, static / ZUPT / refreshed.
   const char* trace_env = std::getenv("KESTREL_VIO_SIM_TRACE");
   std::FILE* trace = trace_env != nullptr ? std::fopen(trace_env, "w") : nullptr;
+  // Diagnostic ($KESTREL_VIO_SIM_GYRO_NOISE="DENSITY SEED [AXES T0 T1]", off by default): white
+  // noise of DENSITY rad/s/sqrt(Hz) added to the gyroscope rows (std DENSITY sqrt(rate), the
+  // export's IMU rate), on the axes of v in the bit mask AXES (1 x, 2 y, 4 z; default 7) and for
+  // the rows T0 <= t < T1 seconds after the export's first IMU row (default all).
+  double gyro_noise_sigma = 0.0, gyro_noise_t0 = 0.0, gyro_noise_t1 = 1e9;
+  int gyro_noise_axes = 7;
+  std::mt19937_64 gyro_rng(1);
+  std::normal_distribution<double> gyro_normal(0.0, 1.0);
+  if (const char* gn = std::getenv("KESTREL_VIO_SIM_GYRO_NOISE"); gn != nullptr) {
+    double density = 0.0;
+    unsigned long long seed = 1;
+    if (std::sscanf(gn, "%lf %llu %d %lf %lf", &density, &seed, &gyro_noise_axes, &gyro_noise_t0,
+                    &gyro_noise_t1) >= 1) {
+      gyro_noise_sigma = density * std::sqrt(reader.imu_info().rate_hz);
+      gyro_rng.seed(seed);
+    }
+  }
   bool aligned = false;
   Eigen::Matrix3d R_w_o = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_w_o = Eigen::Vector3d::Zero();
@@ -157,7 +175,19 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   double cpu_s = 0.0;
   time::WallClock clock;
   while (replay.step(clock, 1) || input.images.size() + input.imu.size() > 0) {
-    while (auto s = input.imu.try_pop()) filter.add_imu(to_vio(*s));
+    while (auto s = input.imu.try_pop()) {
+      ImuSample m = to_vio(*s);
+      if (gyro_noise_sigma > 0.0) {
+        const double ts = 1e-9 * static_cast<double>(m.t_ns - reader.imu().front().t_ns);
+        for (int k = 0; k < 3; ++k) {
+          const double n = gyro_noise_sigma * gyro_normal(gyro_rng);
+          if ((gyro_noise_axes >> k & 1) != 0 && ts >= gyro_noise_t0 && ts < gyro_noise_t1) {
+            m.gyro_radps[k] += n;
+          }
+        }
+      }
+      filter.add_imu(m);
+    }
     auto img = input.images.try_pop();
     if (!img) continue;
     ImageView view = to_vio(*img);

@@ -36,15 +36,23 @@ class TexturedPlane {
   static constexpr double kCell_m = 0.02;
   static constexpr int kGrid = 400;  // cells per side, centred on the origin (8 m)
 
-  explicit TexturedPlane(uint32_t seed) : values_(kGrid * kGrid) {
+  // periodic: the texture repeats every kGrid - 1 cells (7.98 m) instead of ending at +-4 m (its
+  // border cells stretched), for flights longer than the tile.
+  explicit TexturedPlane(uint32_t seed, bool periodic = false)
+      : periodic_(periodic), values_(kGrid * kGrid) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(20.0, 235.0);
     for (double& v : values_) v = u(rng);
   }
 
   double intensity(double x_m, double y_m) const {
-    const double gx = x_m / kCell_m + kGrid / 2.0;
-    const double gy = y_m / kCell_m + kGrid / 2.0;
+    double gx = x_m / kCell_m + kGrid / 2.0;
+    double gy = y_m / kCell_m + kGrid / 2.0;
+    if (periodic_) {
+      constexpr double kPeriod = kGrid - 1.0;
+      gx -= kPeriod * std::floor(gx / kPeriod);
+      gy -= kPeriod * std::floor(gy / kPeriod);
+    }
     const int ix = std::clamp(static_cast<int>(std::floor(gx)), 0, kGrid - 2);
     const int iy = std::clamp(static_cast<int>(std::floor(gy)), 0, kGrid - 2);
     const double ax = std::clamp(gx - ix, 0.0, 1.0), ay = std::clamp(gy - iy, 0.0, 1.0);
@@ -55,6 +63,7 @@ class TexturedPlane {
   }
 
  private:
+  bool periodic_;
   std::vector<double> values_;
 };
 

@@ -68,11 +68,12 @@ struct ScaleRun {
 // gyro_noise_density [rad/s/sqrt(Hz)]: white noise added to the (otherwise exact) gyroscope
 // readings, one seeded draw per IMU sample of std density / sqrt(dt) (as kestrel-sim's ImuStream).
 ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 12'500'000'000,
-             double gyro_noise_density = 0.0, uint32_t noise_seed = 1) {
+             double gyro_noise_density = 0.0, uint32_t noise_seed = 1,
+             bool periodic_plane = false) {
   std::mt19937 rng(noise_seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   const camera::CameraIntrinsics cam = camera::zr300_fisheye_intrinsics();
-  const test::TexturedPlane plane(7);
+  const test::TexturedPlane plane(7, periodic_plane);
   const test::Renderer renderer(cam);
   VioFilter filter(opt, cam);
   filter.set_extrinsics(Quat::Identity(), Vec3::Zero());
@@ -204,8 +205,9 @@ TEST(VioScale, OutdoorSetFliesOneSquareSide) {
 // The gyroscope's white noise (the ZR300's density, the outdoor set's assumption) on the side
 // above: on the simulated square it lowers the landmarks' distance ratio by 3-4 % in 30 s on
 // every seed tried (daemon/vio/README.md, "Gyroscope noise and the scale"); on this synthetic
-// side it spreads the scale but does not bias it, so the square's loss needs something this
-// flight lacks (the vehicle's rotation, the camera's rotation in v, the sensor pipeline).
+// side it spreads the scale but does not bias it. What it lacks is not the sensor pipeline but
+// the square's weak excitation: the slow side below (DISABLED_GyroNoiseLowersTheScaleOnASlowSide)
+// reproduces the loss without the simulator.
 TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
   // GIVEN the outdoor set, the side of OutdoorSetFliesOneSquareSide and 4 seeds of gyro noise
   const VioOptions opt = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
@@ -221,6 +223,34 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
   // THEN the mean velocity ratio is the noise-free one's (0.986) within 3 % (measured 2026-12-15:
   // 1.014, 0.962, 1.019, 1.000, mean 0.999; with a 0.106 m lever arm 1.020, 0.969, 1.028, 1.006)
   EXPECT_NEAR(sum / 4.0, 1.0, 0.03);
+}
+
+// The loss of the simulated square without the simulator (daemon/vio/README.md, "Gyroscope noise
+// and the scale"): the square's first side as a synthetic flight, 15 m in 30 s with the
+// minimum-jerk profile (peak 0.94 m/s, at most 0.1 m/s^2, like the exported side's minimum snap),
+// over the periodic textured plane at the camera's 1.394 m, the true first depth, exact IMU and
+// then the ZR300's gyro white noise: the same drop as on the export (noise-free 0.984, noise
+// 0.948), which the fast side above (0.48 m/s^2) does not show. Not in the default run (~45 s):
+//   build/tests/kestrel_vio_scale_test --gtest_also_run_disabled_tests --gtest_filter='*SlowSide*'
+TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSide) {
+  // GIVEN the outdoor set with the true first depth and the slow 15 m side
+  VioOptions opt = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  opt.init_inverse_distance_per_m = 1.0 / 1.394;
+  Line side;
+  side.T_s = 30.0;
+  side.d_m = Vec3(15.0, 0.0, 0.0);
+  side.p0 = Vec3(0.0, 0.0, 1.394);
+  constexpr int64_t kEnd_ns = 32'500'000'000;
+  // WHEN it flies with an exact IMU and with 3 seeds of the ZR300's gyro white noise
+  const double clean = fly(opt, side, kEnd_ns, 0.0, 1, /*periodic_plane=*/true).velocity_ratio;
+  double sum = 0.0;
+  for (uint32_t seed = 1; seed <= 3; ++seed) {
+    sum += fly(opt, side, kEnd_ns, 0.0018685, seed, /*periodic_plane=*/true).velocity_ratio;
+  }
+  // THEN the exact IMU keeps the scale within 3 % and the noise lowers it by more than 2 %
+  // (measured 2026-12-23: clean 0.984; noise 0.942, 0.937, 0.964, mean 0.948)
+  EXPECT_NEAR(clean, 1.0, 0.03);
+  EXPECT_LT(sum / 3.0, clean - 0.02);
 }
 
 TEST(VioScale, TheAlignedPixelsAreUnbiasedButNotAsPreciseAsClaimed) {
