@@ -203,6 +203,8 @@ void DdsBridge::publish_status(const N1Driver& driver, const DaemonHealth& healt
   s->image_latency_p50_ms = static_cast<float>(health.image_latency_p50_ms);
   s->image_latency_p99_ms = static_cast<float>(health.image_latency_p99_ms);
   s->image_latency_samples = health.image_latency_samples;
+  s->image_arrival_latency_p50_ms = static_cast<float>(health.image_arrival_latency_p50_ms);
+  s->image_arrival_latency_p99_ms = static_cast<float>(health.image_arrival_latency_p99_ms);
   s->nmpc_solve_p99_ms = static_cast<float>(health.nmpc_solve_p99_ms);
   dds::set_string(s->failsafe_state, health.failsafe_state);
   dds::set_string(s->failsafe_reason, health.failsafe_reason);

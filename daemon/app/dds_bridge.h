@@ -38,6 +38,8 @@ struct DaemonHealth {
   double image_latency_p50_ms = NAN;
   double image_latency_p99_ms = NAN;
   uint32_t image_latency_samples = 0;
+  double image_arrival_latency_p50_ms = NAN;  // the daemon's share: frame read -> setpoint written
+  double image_arrival_latency_p99_ms = NAN;
   // The safety stage (daemon/safety): engaged response, reasons, pre-arm failures ("" = ready).
   std::string failsafe_state = "none";
   std::string failsafe_reason;

@@ -84,18 +84,23 @@ struct EstimationNode::Impl {
   double truth_error_sq_sum_m2 = 0.0;
   bool odometry_due = false, vio_due = false;
   bool new_pose = false;        // the last odometry returned holds a new VIO pose
+  static constexpr std::size_t kReceived = 64;        // about 2 s of frames
+  std::deque<std::pair<int64_t, int64_t>> received;   // (exposure, daemon time read), newest last
   uint64_t poses_applied_out = 0;  // the fusion's applied poses when odometry was last returned
   int64_t next_health_ns = 0, next_truth_ns = 0;
   std::optional<flight::Odometry> last_truth;
   double truth_error_m = NAN, truth_yaw_error_deg = NAN;
   std::string logged_state;
 
-  void process_vi() {
+  void process_vi(int64_t now_ns) {
     vi_sensor::EstimatorInput& in = vi.estimator_input();
     while (auto s = in.imu.try_pop()) estimator->add_vi_imu(vio::to_vio(*s));
     while (auto im = in.images.try_pop()) {
       const int64_t cpu0 = thread_cpu_ns();
-      const auto report = estimator->add_image(vio::to_vio(*im));
+      const vio::ImageView view = vio::to_vio(*im);
+      received.emplace_back(view.t_ns, now_ns);  // when the daemon read it (the latency's split)
+      if (received.size() > kReceived) received.pop_front();
+      const auto report = estimator->add_image(view);
       if (report) {
         frame_cpu.add(thread_cpu_ns() - cpu0);
         vio_due = estimator->vio().initialised();
@@ -239,7 +244,7 @@ EstimationNode::~EstimationNode() = default;
 
 std::optional<flight::Odometry> EstimationNode::step(int64_t now_ns, const N1Telemetry& t) {
   Impl& m = *impl_;
-  m.process_vi();
+  m.process_vi(now_ns);
   const std::string state = estimation::estimator_state_name(m.estimator->state());
   if (state != m.logged_state) {  // state changes go to the daemon's log
     m.logged_state = state;
@@ -308,6 +313,13 @@ int64_t EstimationNode::fused_image_stamp_ns() const {
 }
 
 bool EstimationNode::last_odometry_has_new_pose() const { return impl_->new_pose; }
+
+int64_t EstimationNode::image_received_ns(int64_t exposure_ns) const {
+  for (auto it = impl_->received.rbegin(); it != impl_->received.rend(); ++it) {
+    if (it->first == exposure_ns) return it->second;
+  }
+  return -1;
+}
 
 safety::EstimatorHealth EstimationNode::safety_health() const {
   safety::EstimatorHealth h;

@@ -50,6 +50,9 @@ class EstimationNode {
   std::optional<flight::Odometry> step(int64_t now_ns, const N1Telemetry& telemetry);
   /// The odometry step() returned last holds a VIO pose the previous one did not.
   bool last_odometry_has_new_pose() const;
+  /// When (daemon clock) the frame exposed at `exposure_ns` was read from the VI stage; -1 when
+  /// not among the last 64 frames.
+  int64_t image_received_ns(int64_t exposure_ns) const;
   /// DDS output of this iteration (after the setpoint is written: off the latency path).
   void publish(int64_t now_ns);
   /// "" when take-off may go ahead, else why not (the supervisor's take-off gate).

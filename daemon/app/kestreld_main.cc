@@ -240,13 +240,14 @@ int run(const Args& args) {
   uint64_t mission_changes_published = ~uint64_t{0};
   int64_t next_mission_progress_ns = 0;
   // 10 s at 50 Hz (the image latency: one sample per camera frame, 16 s at 30 Hz).
-  flight::LatencyWindow latency(500), solve_times(500), image_latency(500);
+  flight::LatencyWindow latency(500), solve_times(500), image_latency(500), image_arrival_latency(500);
   int64_t next_odometry_publish_ns = 0;
   struct Pending {  // the setpoint handed to the driver, waiting for its frame to be written
     int64_t odometry_stamp_ns = 0;
     int64_t odometry_read_ns = 0;       // daemon clock when the sample was read
     int64_t odometry_read_mono_ns = 0;  // host monotonic clock then
     int64_t image_stamp_ns = -1;        // --odometry vio: exposure of the newest fused frame
+    int64_t image_received_ns = -1;     // when the daemon read that frame (daemon clock)
   };
   Pending pending, last_read;
   bool have_pending = false;
@@ -373,7 +374,8 @@ int run(const Args& args) {
     if (estimation) {
       if (auto o = estimation->step(now, driver.telemetry())) {
         position->on_odometry(*o);
-        last_read = Pending{o->stamp_ns, now, input_mono_ns, estimation->fused_image_stamp_ns()};
+        const int64_t image_ns = estimation->fused_image_stamp_ns();
+        last_read = Pending{o->stamp_ns, now, input_mono_ns, image_ns, estimation->image_received_ns(image_ns)};
         new_camera_pose = estimation->last_odometry_has_new_pose() && position->options().step_on_new_pose;
       }
     }
@@ -566,8 +568,11 @@ int run(const Args& args) {
       // same way: once per image (later setpoints on the same pose are not that image's latency).
       if (pending.image_stamp_ns >= 0 && pending.image_stamp_ns > last_image_counted_ns) {
         last_image_counted_ns = pending.image_stamp_ns;
-        image_latency.add((pending.odometry_read_ns - pending.image_stamp_ns) +
-                          (time::monotonic_ns() - pending.odometry_read_mono_ns));
+        const int64_t host_ns = time::monotonic_ns() - pending.odometry_read_mono_ns;
+        image_latency.add((pending.odometry_read_ns - pending.image_stamp_ns) + host_ns);
+        if (pending.image_received_ns >= 0) {  // the daemon's share: read -> written
+          image_arrival_latency.add((pending.odometry_read_ns - pending.image_received_ns) + host_ns);
+        }
       }
       have_pending = false;
     }
@@ -614,6 +619,10 @@ int run(const Args& args) {
       health.image_latency_samples = static_cast<uint32_t>(image_latency.size());
       health.image_latency_p50_ms = image_latency.size() ? image_latency.percentile(0.5) * 1e-6 : NAN;
       health.image_latency_p99_ms = image_latency.size() ? image_latency.percentile(0.99) * 1e-6 : NAN;
+      health.image_arrival_latency_p50_ms =
+          image_arrival_latency.size() ? image_arrival_latency.percentile(0.5) * 1e-6 : NAN;
+      health.image_arrival_latency_p99_ms =
+          image_arrival_latency.size() ? image_arrival_latency.percentile(0.99) * 1e-6 : NAN;
       bridge.publish_status(driver, health, now);
     }
   }

@@ -225,8 +225,9 @@ std::string file_name_of(const std::string& name) {
 struct LogExtras {
   std::vector<std::pair<std::int64_t, int>> states;
   std::vector<std::pair<std::int64_t, Eigen::Vector3d>> air_force_N, observer_force_N;
-  // kestrel/status: (stamp, image latency p50, p99 [ms]) where the daemon had samples.
-  std::vector<std::tuple<std::int64_t, double, double>> image_latency_ms;
+  // kestrel/status: (stamp, image latency p50, p99, its daemon's share p50, p99 [ms]) where the
+  // daemon had samples.
+  std::vector<std::tuple<std::int64_t, double, double, double, double>> image_latency_ms;
 };
 
 LogExtras read_extras(const std::string& log_path, const std::string& vehicle) {
@@ -246,7 +247,8 @@ LogExtras read_extras(const std::string& log_path, const std::string& vehicle) {
         auto st = dds::deserialize<msgs::VehicleStatus>(m.message->data);
         if (st->image_latency_samples > 0 && std::isfinite(st->image_latency_p50_ms)) {
           out.image_latency_ms.emplace_back(dds::from_ros_time(st->header.stamp), st->image_latency_p50_ms,
-                                            st->image_latency_p99_ms);
+                                            st->image_latency_p99_ms, st->image_arrival_latency_p50_ms,
+                                            st->image_arrival_latency_p99_ms);
         }
       } else if (topic == progress) {
         auto p = dds::deserialize<msgs::MissionProgress>(m.message->data);
@@ -536,16 +538,21 @@ void evaluate_flight_log(ExperimentResult& r, double window_from_s, double windo
   r.air_force_true_N = mean_horizontal_N(extras.air_force_N, from, to);
   r.air_force_observer_N = mean_horizontal_N(extras.observer_force_N, from, to);
   {
-    std::vector<double> p50;
-    for (const auto& [t, a, b] : extras.image_latency_ms) {
+    // Median of the status windows' p50, largest of their p99 (NaN-safe: fmax).
+    std::vector<double> p50, share50;
+    for (const auto& [t, a, b, c, d] : extras.image_latency_ms) {
       if (t < from || t > to) continue;
       p50.push_back(a);
-      r.image_latency_p99_ms = std::isnan(r.image_latency_p99_ms) ? b : std::max(r.image_latency_p99_ms, b);
+      r.image_latency_p99_ms = std::fmax(r.image_latency_p99_ms, b);
+      if (std::isfinite(c)) share50.push_back(c);
+      r.image_arrival_latency_p99_ms = std::fmax(r.image_arrival_latency_p99_ms, d);
     }
-    if (!p50.empty()) {
-      std::nth_element(p50.begin(), p50.begin() + p50.size() / 2, p50.end());
-      r.image_latency_p50_ms = p50[p50.size() / 2];
-    }
+    const auto median = [](std::vector<double>& v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    if (!p50.empty()) r.image_latency_p50_ms = median(p50);
+    if (!share50.empty()) r.image_arrival_latency_p50_ms = median(share50);
   }
   if (v.estimate.present()) r.estimation = review::compare(v.estimate, v.ground_truth, from, to);
   // Path and drift over the whole mission (take-off to landed).
@@ -633,7 +640,9 @@ nlohmann::json to_json(const FlightCampaignResult& r) {
                        {"air_force_N", {{"simulated", num(rounded(e.air_force_true_N))},
                                         {"observer", num(rounded(e.air_force_observer_N))}}},
                        {"image_latency_ms", {{"p50", num(rounded(e.image_latency_p50_ms))},
-                                             {"p99", num(rounded(e.image_latency_p99_ms))}}},
+                                             {"p99", num(rounded(e.image_latency_p99_ms))},
+                                             {"daemon_p50", num(rounded(e.image_arrival_latency_p50_ms))},
+                                             {"daemon_p99", num(rounded(e.image_arrival_latency_p99_ms))}}},
                        {"reference_samples", e.control.samples},
                        {"estimate_samples", e.estimation.samples},
                        {"messages", e.messages}});
@@ -727,19 +736,24 @@ std::string format_flight_campaign(const FlightCampaignResult& r) {
   }
   {
     // kestreld's exposure -> setpoint latency (its status, over each flight's window).
-    std::vector<double> p50;
-    double p99 = NAN;
+    std::vector<double> p50, share50;
+    double p99 = NAN, share99 = NAN;
     for (const ExperimentResult& e : r.experiments) {
       if (!e.error.empty() || std::isnan(e.image_latency_p50_ms)) continue;
       p50.push_back(e.image_latency_p50_ms);
-      p99 = std::isnan(p99) ? e.image_latency_p99_ms : std::max(p99, e.image_latency_p99_ms);
+      p99 = std::fmax(p99, e.image_latency_p99_ms);
+      if (std::isfinite(e.image_arrival_latency_p50_ms)) share50.push_back(e.image_arrival_latency_p50_ms);
+      share99 = std::fmax(share99, e.image_arrival_latency_p99_ms);
     }
     if (!p50.empty()) {
       std::sort(p50.begin(), p50.end());
+      std::sort(share50.begin(), share50.end());
       std::snprintf(line, sizeof line,
                     "\nImage exposure -> setpoint written (kestreld, every flight): p50 %.1f ms (median of the "
-                    "flights, range %.1f-%.1f), p99 %.1f ms (worst flight)\n",
-                    p50[p50.size() / 2], p50.front(), p50.back(), p99);
+                    "flights, range %.1f-%.1f), p99 %.1f ms (worst flight); the daemon's share (frame read -> "
+                    "setpoint written): p50 %.1f ms, p99 %.1f ms\n",
+                    p50[p50.size() / 2], p50.front(), p50.back(), p99,
+                    share50.empty() ? NAN : share50[share50.size() / 2], share99);
       out += line;
     }
   }

@@ -82,6 +82,8 @@ struct ExperimentResult {
   // kestreld's image exposure -> setpoint latency (kestrel/status) over the window, VIO flights:
   // the median of the status messages' p50 and the largest of their p99 [ms]; NaN without.
   double image_latency_p50_ms = NAN, image_latency_p99_ms = NAN;
+  // The daemon's share of it (the frame read from the VI sensor -> the setpoint written), the same way.
+  double image_arrival_latency_p50_ms = NAN, image_arrival_latency_p99_ms = NAN;
   double wall_s = 0;
   std::uint64_t messages = 0;
 };

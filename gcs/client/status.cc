@@ -118,6 +118,8 @@ nlohmann::json to_json(const msgs::VehicleStatus& s) {
       {"image_latency_p50_ms", number_or_null(s.image_latency_p50_ms)},
       {"image_latency_p99_ms", number_or_null(s.image_latency_p99_ms)},
       {"image_latency_samples", s.image_latency_samples},
+      {"image_arrival_latency_p50_ms", number_or_null(s.image_arrival_latency_p50_ms)},
+      {"image_arrival_latency_p99_ms", number_or_null(s.image_arrival_latency_p99_ms)},
       {"failsafe", dds::str(s.failsafe_state)},
       {"failsafe_reason", dds::str(s.failsafe_reason)},
       {"prearm", dds::str(s.prearm)},
@@ -252,9 +254,12 @@ std::string format_table(const std::map<std::string, VehicleView>& views) {
       if (s.image_latency_samples > 0) {
         std::snprintf(line, sizeof line,
                       "  end-to-end latency (image exposure -> setpoint frame written) p50 %.2f ms, "
-                      "p99 %.2f ms over %u\n",
+                      "p99 %.2f ms over %u frames; the daemon's share (frame read -> setpoint) p50 "
+                      "%.2f ms, p99 %.2f ms\n",
                       static_cast<double>(s.image_latency_p50_ms),
-                      static_cast<double>(s.image_latency_p99_ms), s.image_latency_samples);
+                      static_cast<double>(s.image_latency_p99_ms), s.image_latency_samples,
+                      static_cast<double>(s.image_arrival_latency_p50_ms),
+                      static_cast<double>(s.image_arrival_latency_p99_ms));
         out += line;
       }
       if (view.estimator) {

@@ -419,7 +419,8 @@ std::string format_dashboard(const std::map<std::string, VehicleTelemetry>& vehi
            f(d.nmpc_p99_ms, "%.2f ms") + eol;
     if (s && s->image_latency_samples > 0) {  // kestreld --odometry vio
       out += "  estimate  image->setpoint latency p50 " + f(s->image_latency_p50_ms, "%.1f ms") +
-             " p99 " + f(s->image_latency_p99_ms, "%.1f ms") + "   estimator " +
+             " p99 " + f(s->image_latency_p99_ms, "%.1f ms") + " (daemon's share p99 " +
+             f(s->image_arrival_latency_p99_ms, "%.1f ms") + ")   estimator " +
              std::string(dds::str(s->estimator_state)) + eol;
     }
     if (t.link.sample) {
