@@ -253,10 +253,12 @@ TEST_F(EstimationLoop, TakesOffOnlyWhenInitialisedHoversFliesAGotoAndLands) {
               hover_est.rms(), hover_est.max, hover_est.n, hover_ctl.rms(), hover_ctl.max);
   std::printf("goto 1.5 m: estimate vs truth RMS %.4f m (max %.4f, %d samples); truth at the goal %.4f m off\n",
               goto_est.rms(), goto_est.max, goto_est.n, goto_err);
-  std::printf("latency image exposure -> setpoint written: p50 %.2f ms, p99 %.2f ms (%u); odometry -> "
-              "setpoint p50 %.2f ms p99 %.2f ms\n",
+  std::printf("latency image exposure -> setpoint written: p50 %.2f ms, p99 %.2f ms (%u frames; the "
+              "daemon's share, frame read -> setpoint: p50 %.2f ms, p99 %.2f ms); odometry -> setpoint p50 "
+              "%.2f ms p99 %.2f ms\n",
               static_cast<double>((**st).image_latency_p50_ms), static_cast<double>((**st).image_latency_p99_ms),
-              (**st).image_latency_samples, static_cast<double>((**st).latency_p50_ms),
+              (**st).image_latency_samples, static_cast<double>((**st).image_arrival_latency_p50_ms),
+              static_cast<double>((**st).image_arrival_latency_p99_ms), static_cast<double>((**st).latency_p50_ms),
               static_cast<double>((**st).latency_p99_ms));
   if (h) {
     std::printf("estimator: %s, %u/%u features, VIO CPU per frame p50 %.2f ms p99 %.2f ms, recent NIS %.1f, "
@@ -276,6 +278,7 @@ TEST_F(EstimationLoop, TakesOffOnlyWhenInitialisedHoversFliesAGotoAndLands) {
   ASSERT_TRUE(h.has_value());
   EXPECT_EQ(dds::str((**h).state), "tracking");
   EXPECT_TRUE(std::isfinite((**st).image_latency_p99_ms));
+  EXPECT_TRUE(std::isfinite((**st).image_arrival_latency_p99_ms));  // every fused frame was read here
 
   gcs::CommandRequest land;
   land.kind = kestrel_msgs_msg_dds__Command_Constants_KIND_LAND;
