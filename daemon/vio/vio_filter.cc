@@ -257,6 +257,9 @@ void VioFilter::update(FrameReport* report, int* moving, int* measured) {
   for (int it = 0; it < options_.max_iterations; ++it) {
     ++iterations;
     error_sum = 0.0;
+    // x_j (-) x_prior: the iterate's offset from the prior, in the prior's tangent coordinates
+    // (in which P and the correction dx are expressed).
+    const Eigen::VectorXd delta = boxminus(xj, prior);
     for (size_t k = 0; k < inliers.size(); ++k) {
       const int i = inliers[k];
       Vec2 uv;
@@ -289,8 +292,13 @@ void VioFilter::update(FrameReport* report, int* moving, int* measured) {
         y.segment<2>(2 * k) = re.y;
         Hs[k] = re.R * J;
       }
+      // The measurement as a function of the correction, h(x_prior (+) dx), linearised at the
+      // iterate dx = delta: J is d/d mu in the iterate's tangent, so H = J d(mu_prior (+) d)/d d
+      // (identity at the first iteration; was taken as identity at every iteration).
+      Mat2 D;
+      prior.landmarks[i].mu_c.boxplus(delta.segment<2>(I::bearing(i)), nullptr, &D);
+      Hs[k] = Hs[k] * D;
     }
-    const Eigen::VectorXd delta = boxminus(xj, prior);  // x_j (-) x_prior
     // H P and H Delta.
     Eigen::VectorXd Hd(m);
     for (size_t k = 0; k < inliers.size(); ++k) {

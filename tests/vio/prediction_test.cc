@@ -298,5 +298,87 @@ TEST(Prediction, GyroNoiseCovarianceMatchesMonteCarlo) {
   }
 }
 
+// The gyroscope's noise is one sample per IMU step shared by the attitude, the velocity and every
+// landmark's bearing: its covariance must couple them (a rank-3 G Q G^T), not enter each landmark
+// as its own independent noise. Two landmarks on either side of the nadir of a camera cruising at
+// 1 m/s: the propagated cross-covariances attitude-bearing and bearing-bearing against Monte Carlo.
+TEST(Prediction, GyroNoiseCouplesAttitudeAndAllBearingsLikeMonteCarlo) {
+  // GIVEN two landmarks, the ZR300's gyro density as the only process noise, 200 Hz steps
+  State x;
+  x.v_v_mps = Vec3(1.0, 0.0, 0.0);
+  x.q_o_v = Quat(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));
+  x.landmarks.resize(2);
+  const Vec3 dirs[2] = {Vec3(0.4, 0.2, 1.0), Vec3(-0.3, -0.25, 1.0)};
+  for (int i = 0; i < 2; ++i) {
+    x.landmarks[i].active = true;
+    x.landmarks[i].mu_c = Bearing::from_vector(dirs[i]);
+    x.landmarks[i].rho_per_m = dirs[i].normalized().z() / 1.4;
+  }
+  ImuReading m;
+  m.accel_mps2 = x.q_o_v.conjugate() * Vec3(0.0, 0.0, kG);
+  ProcessNoise q;
+  q.position_m2ps.setZero();
+  q.accel_m2ps3.setZero();
+  q.gyro_rad2ps.setConstant(3.5e-6);
+  q.accel_bias_m2ps5.setZero();
+  q.gyro_bias_rad2ps3.setZero();
+  q.inverse_distance_per_m2ps = 0.0;
+  q.bearing_rad2ps = 0.0;
+  const double dt = 0.005;
+  const int steps = 7;  // one camera frame
+  State nominal = x;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+  for (int k = 0; k < steps; ++k) {
+    PredictionJacobian F;
+    const State next = predict(nominal, m, dt, kG, &F);
+    propagate_covariance(nominal, F, q, dt, false, &P);
+    nominal = next;
+  }
+  // WHEN the state is integrated 4000 times with one gyro draw per step (shared by all states)
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const int runs = 4000;
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(x.dim());
+  for (int r = 0; r < runs; ++r) {
+    State s = x;
+    for (int k = 0; k < steps; ++k) {
+      ImuReading mm = m;
+      for (int j = 0; j < 3; ++j) mm.gyro_radps[j] += std::sqrt(3.5e-6 / dt) * g(rng);
+      s = predict(s, mm, dt, kG);
+    }
+    const Eigen::VectorXd e = boxminus(s, nominal);
+    mean += e / runs;
+    S += e * e.transpose() / runs;
+  }
+  S -= mean * mean.transpose();
+  // THEN attitude, bearing 0 and bearing 1 (7 x 7) have the sampled covariance, the two bearings
+  // are almost fully correlated (one rotation moves both), and the cross blocks match
+  using I = StateIndex;
+  const int idx[7] = {I::kAtt,        I::kAtt + 1,       I::kAtt + 2,      I::bearing(0),
+                      I::bearing(0) + 1, I::bearing(1), I::bearing(1) + 1};
+  Eigen::MatrixXd Pj(7, 7), Sj(7, 7);
+  for (int a = 0; a < 7; ++a) {
+    for (int b = 0; b < 7; ++b) {
+      Pj(a, b) = P(idx[a], idx[b]);
+      Sj(a, b) = S(idx[a], idx[b]);
+    }
+  }
+  const Eigen::Matrix2d P01 = P.block<2, 2>(I::bearing(0), I::bearing(1));
+  const Eigen::Matrix2d S01 = S.block<2, 2>(I::bearing(0), I::bearing(1));
+  const Eigen::Matrix<double, 3, 2> Pa0 = P.block<3, 2>(I::kAtt, I::bearing(0));
+  const Eigen::Matrix<double, 3, 2> Sa0 = S.block<3, 2>(I::kAtt, I::bearing(0));
+  // The correlation of the two bearings' first tangent coordinates.
+  const double corr_P = P01(0, 0) / std::sqrt(P(I::bearing(0), I::bearing(0)) *
+                                              P(I::bearing(1), I::bearing(1)));
+  std::printf("joint rel. diff %.3f, bearing-bearing %.3f, attitude-bearing %.3f, corr %.3f\n",
+              (Pj - Sj).norm() / Pj.norm(), (P01 - S01).norm() / P01.norm(),
+              (Pa0 - Sa0).norm() / Pa0.norm(), corr_P);
+  EXPECT_LT((Pj - Sj).norm() / Pj.norm(), 0.1);
+  EXPECT_LT((P01 - S01).norm() / P01.norm(), 0.1);
+  EXPECT_LT((Pa0 - Sa0).norm() / Pa0.norm(), 0.1);
+  EXPECT_GT(std::abs(corr_P), 0.5);
+}
+
 }  // namespace
 }  // namespace kestrel::vio

@@ -63,6 +63,7 @@ struct ScaleRun {
   double flow_ratio = 0.0;      // aligned / true pixel flow between frames (least squares)
   double pixel_rms_px = 0.0;    // aligned pixel against the true projection, all tracked
   double young_pixel_rms_px = 0.0;  // ... while the feature is younger than 40 frames
+  double velocity_sigma_rel = 0.0;  // the filter's along-motion velocity sigma / speed (mean)
 };
 
 // gyro_noise_density [rad/s/sqrt(Hz)]: white noise added to the (otherwise exact) gyroscope
@@ -82,7 +83,8 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
   std::map<int64_t, Vec3> points;                      // landmark id -> its plane point in o
   std::map<int64_t, std::pair<Vec2, Vec2>> previous;  // id -> (aligned, true) pixel
   ScaleRun r;
-  double v_est = 0.0, v_true_sum = 0.0, flow_dot = 0.0, flow_sq = 0.0;
+  double v_est = 0.0, v_true_sum = 0.0, flow_dot = 0.0, flow_sq = 0.0, sigma_rel_sum = 0.0;
+  int n_moving = 0;
   double sq = 0.0, sq_young = 0.0;
   int n = 0, n_young = 0;
   int64_t t_imu = 0;
@@ -140,17 +142,24 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
     if (v_true.norm() > 0.1) {
       v_est += x.v_v_mps.dot(v_true.normalized());
       v_true_sum += v_true.norm();
+      const Vec3 u = v_true.normalized();
+      sigma_rel_sum += std::sqrt(u.dot(filter.covariance().block<3, 3>(StateIndex::kVel,
+                                                                        StateIndex::kVel) * u)) /
+                       v_true.norm();
+      ++n_moving;
     }
   }
   r.velocity_ratio = v_est / v_true_sum;
+  r.velocity_sigma_rel = sigma_rel_sum / std::max(1, n_moving);
   r.flow_ratio = flow_dot / flow_sq;
   r.pixel_rms_px = std::sqrt(sq / std::max(1, n));
   r.young_pixel_rms_px = std::sqrt(sq_young / std::max(1, n_young));
   std::printf(
       "alignment_noise_px %.2f: end error %.4f m over %.2f m, velocity ratio %.4f, aligned/true "
-      "flow %.4f, aligned pixel error RMS %.3f px (young %.3f px)\n",
+      "flow %.4f, aligned pixel error RMS %.3f px (young %.3f px), claimed velocity sigma %.2f %% "
+      "of the speed\n",
       opt.alignment_noise_px, r.end_error_m, line.d_m.norm(), r.velocity_ratio, r.flow_ratio,
-      r.pixel_rms_px, r.young_pixel_rms_px);
+      r.pixel_rms_px, r.young_pixel_rms_px, 100.0 * r.velocity_sigma_rel);
   return r;
 }
 
