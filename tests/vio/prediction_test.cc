@@ -227,6 +227,57 @@ TEST(Prediction, StationaryImuWithGravityStaysPut) {
   EXPECT_NEAR(boxminus(x, x0).norm(), 0.0, 1e-12);
 }
 
+// The ZR300's gyroscope white noise (3.5e-6 rad^2/s) as the only process noise.
+constexpr double kGyroNoise_rad2ps = 3.5e-6;
+ProcessNoise gyro_noise_only() {
+  ProcessNoise q;
+  q.position_m2ps.setZero();
+  q.accel_m2ps3.setZero();
+  q.gyro_rad2ps.setConstant(kGyroNoise_rad2ps);
+  q.accel_bias_m2ps5.setZero();
+  q.gyro_bias_rad2ps3.setZero();
+  q.inverse_distance_per_m2ps = 0.0;
+  q.bearing_rad2ps = 0.0;
+  return q;
+}
+
+// The linearised covariance after `steps` IMU steps of dt from a zero covariance at x; the
+// nominal (noise-free) state then in *nominal.
+Eigen::MatrixXd propagated_covariance(const State& x, const ImuReading& m, const ProcessNoise& q, double dt,
+                                      int steps, State* nominal) {
+  *nominal = x;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+  for (int k = 0; k < steps; ++k) {
+    PredictionJacobian F;
+    const State next = predict(*nominal, m, dt, kG, &F);
+    propagate_covariance(*nominal, F, q, dt, false, &P);
+    *nominal = next;
+  }
+  return P;
+}
+
+// Monte Carlo of the same: x integrated `runs` times with one gyro draw per step (variance
+// kGyroNoise_rad2ps / dt, shared by every state); the mean and covariance of the error to nominal.
+void sampled_covariance(const State& x, const ImuReading& m, double dt, int steps, const State& nominal,
+                        unsigned seed, int runs, Eigen::VectorXd* mean, Eigen::MatrixXd* S) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  *mean = Eigen::VectorXd::Zero(x.dim());
+  *S = Eigen::MatrixXd::Zero(x.dim(), x.dim());
+  for (int r = 0; r < runs; ++r) {
+    State s = x;
+    for (int k = 0; k < steps; ++k) {
+      ImuReading mm = m;
+      for (int j = 0; j < 3; ++j) mm.gyro_radps[j] += std::sqrt(kGyroNoise_rad2ps / dt) * g(rng);
+      s = predict(s, mm, dt, kG);
+    }
+    const Eigen::VectorXd e = boxminus(s, nominal);
+    *mean += e / runs;
+    *S += e * e.transpose() / runs;
+  }
+  *S -= *mean * mean->transpose();
+}
+
 // The discretisation of the gyroscope's white noise (one constant sample per IMU step, variance
 // q / dt, as kestrel-sim's ImuStream draws it) against Monte Carlo over one frame (7 steps) and one
 // second (200): the linearised covariance of the landmark (bearing, inverse distance) and of the
@@ -246,42 +297,16 @@ TEST(Prediction, GyroNoiseCovarianceMatchesMonteCarlo) {
   ImuReading m;
   m.gyro_radps = Vec3(0.01, -0.02, 0.005);
   m.accel_mps2 = x.q_o_v.conjugate() * Vec3(0.0, 0.0, kG);
-  ProcessNoise q;
-  q.position_m2ps.setZero();
-  q.accel_m2ps3.setZero();
-  q.gyro_rad2ps.setConstant(3.5e-6);
-  q.accel_bias_m2ps5.setZero();
-  q.gyro_bias_rad2ps3.setZero();
-  q.inverse_distance_per_m2ps = 0.0;
-  q.bearing_rad2ps = 0.0;
+  const ProcessNoise q = gyro_noise_only();
   const double dt = 0.005;
   for (int steps : {7, 200}) {
     // WHEN the covariance is propagated and the state is integrated with sampled gyro noise
-    State nominal = x;
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(x.dim(), x.dim());
-    for (int k = 0; k < steps; ++k) {
-      PredictionJacobian F;
-      const State next = predict(nominal, m, dt, kG, &F);
-      propagate_covariance(nominal, F, q, dt, false, &P);
-      nominal = next;
-    }
-    std::mt19937 rng(11);
-    std::normal_distribution<double> g(0.0, 1.0);
+    State nominal;
+    const Eigen::MatrixXd P = propagated_covariance(x, m, q, dt, steps, &nominal);
     const int runs = 4000;
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(x.dim());
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(x.dim(), x.dim());
-    for (int r = 0; r < runs; ++r) {
-      State s = x;
-      for (int k = 0; k < steps; ++k) {
-        ImuReading mm = m;
-        for (int j = 0; j < 3; ++j) mm.gyro_radps[j] += std::sqrt(3.5e-6 / dt) * g(rng);
-        s = predict(s, mm, dt, kG);
-      }
-      const Eigen::VectorXd e = boxminus(s, nominal);
-      mean += e / runs;
-      S += e * e.transpose() / runs;
-    }
-    S -= mean * mean.transpose();
+    Eigen::VectorXd mean;
+    Eigen::MatrixXd S;
+    sampled_covariance(x, m, dt, steps, nominal, 11, runs, &mean, &S);
     const int l = StateIndex::landmark(0);
     const Eigen::Matrix3d Pl = P.block<3, 3>(l, l), Sl = S.block<3, 3>(l, l);
     const Eigen::Matrix3d Pv = P.block<3, 3>(StateIndex::kVel, StateIndex::kVel);
@@ -316,42 +341,15 @@ TEST(Prediction, GyroNoiseCouplesAttitudeAndAllBearingsLikeMonteCarlo) {
   }
   ImuReading m;
   m.accel_mps2 = x.q_o_v.conjugate() * Vec3(0.0, 0.0, kG);
-  ProcessNoise q;
-  q.position_m2ps.setZero();
-  q.accel_m2ps3.setZero();
-  q.gyro_rad2ps.setConstant(3.5e-6);
-  q.accel_bias_m2ps5.setZero();
-  q.gyro_bias_rad2ps3.setZero();
-  q.inverse_distance_per_m2ps = 0.0;
-  q.bearing_rad2ps = 0.0;
+  const ProcessNoise q = gyro_noise_only();
   const double dt = 0.005;
   const int steps = 7;  // one camera frame
-  State nominal = x;
-  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(x.dim(), x.dim());
-  for (int k = 0; k < steps; ++k) {
-    PredictionJacobian F;
-    const State next = predict(nominal, m, dt, kG, &F);
-    propagate_covariance(nominal, F, q, dt, false, &P);
-    nominal = next;
-  }
+  State nominal;
+  const Eigen::MatrixXd P = propagated_covariance(x, m, q, dt, steps, &nominal);
   // WHEN the state is integrated 4000 times with one gyro draw per step (shared by all states)
-  std::mt19937 rng(5);
-  std::normal_distribution<double> g(0.0, 1.0);
-  const int runs = 4000;
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(x.dim(), x.dim());
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(x.dim());
-  for (int r = 0; r < runs; ++r) {
-    State s = x;
-    for (int k = 0; k < steps; ++k) {
-      ImuReading mm = m;
-      for (int j = 0; j < 3; ++j) mm.gyro_radps[j] += std::sqrt(3.5e-6 / dt) * g(rng);
-      s = predict(s, mm, dt, kG);
-    }
-    const Eigen::VectorXd e = boxminus(s, nominal);
-    mean += e / runs;
-    S += e * e.transpose() / runs;
-  }
-  S -= mean * mean.transpose();
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd S;
+  sampled_covariance(x, m, dt, steps, nominal, 5, 4000, &mean, &S);
   // THEN attitude, bearing 0 and bearing 1 (7 x 7) have the sampled covariance, the two bearings
   // are almost fully correlated (one rotation moves both), and the cross blocks match
   using I = StateIndex;
