@@ -45,8 +45,10 @@ function(kestrel_test name)
     KESTREL_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   kestrel_target_defaults(${name})
+  # Flight logs of the daemons a test starts go to the build tree, not the user's log folder.
   set(props TIMEOUT ${ARG_TIMEOUT}
-    ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+    ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml"
+    ENVIRONMENT_MODIFICATION "KESTREL_LOG_DIR=set:${CMAKE_BINARY_DIR}/test-logs")
   if(ARG_LABELS)
     list(APPEND props LABELS "${ARG_LABELS}")
   endif()
