@@ -1,5 +1,6 @@
 #include "daemon/estimation/estimator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -189,8 +190,9 @@ std::optional<vio::FrameReport> Estimator::add_image(const vio::ImageView& image
     m.T_o_v = Transform(od.q_o_v, od.p_o_v_m);
     m.covariance = od.pose_cov;
     const fusion::PoseStatus st = fusion_->add_pose(m);
-    if (st == fusion::PoseStatus::kApplied || st == fusion::PoseStatus::kInitialised ||
-        st == fusion::PoseStatus::kPending) {
+    // A pending pose counts once the fusion has applied it (or while it still waits, below), not
+    // when it is queued: the IMU may bring it to the gate and have it rejected.
+    if (st == fusion::PoseStatus::kApplied || st == fusion::PoseStatus::kInitialised) {
       last_pose_t_ns_ = od.t_ns;
     }
   }
@@ -229,13 +231,20 @@ bool Estimator::add_body_imu(const fusion::ImuSample& u, const Eigen::Quaternion
   return fusion_->add_imu(u) == fusion::ImuStatus::kPropagated && fusion_->initialised();
 }
 
+int64_t Estimator::newest_pose_t_ns() const {
+  if (!fusion_) return last_pose_t_ns_;
+  return std::max({last_pose_t_ns_, fusion_->health().last_applied_pose_t_ns,
+                   fusion_->newest_pending_pose_t_ns()});
+}
+
 EstimatorState Estimator::state() const {
   if (!started_) return EstimatorState::kWaitingStatic;
   const bool fused = fusion_ && fusion_->initialised();
   bool healthy = fused && last_frame_.tracked >= options_.min_tracked_features;
   if (healthy) {
-    const int64_t age_ns = last_body_imu_t_ns_ - last_pose_t_ns_;
-    healthy = last_pose_t_ns_ >= 0 &&
+    const int64_t pose_t_ns = newest_pose_t_ns();
+    const int64_t age_ns = last_body_imu_t_ns_ - pose_t_ns;
+    healthy = pose_t_ns >= 0 &&
               age_ns <= static_cast<int64_t>(options_.max_pose_age_s * kNsPerS) &&
               fusion_->health().recent_nis <= options_.max_recent_nis;
   }
@@ -269,7 +278,8 @@ EstimatorHealth Estimator::health() const {
   h.frames = frames_;
   h.last_frame = last_frame_;
   if (fusion_) h.fusion = fusion_->health();
-  h.last_pose_t_ns = last_pose_t_ns_;
+  h.last_pose_t_ns =
+      fusion_ ? std::max(last_pose_t_ns_, fusion_->health().last_applied_pose_t_ns) : last_pose_t_ns_;
   return h;
 }
 

@@ -140,6 +140,8 @@ class Estimator {
  private:
   bool imu_static() const;
   void anchor_and_start_fusion(const vio::Odometry& first);
+  // The newest VIO pose the fusion holds: applied, or still waiting for the IMU (-1: none).
+  int64_t newest_pose_t_ns() const;
 
   EstimatorOptions options_;
   fusion::FusionOptions fusion_options_;

@@ -128,6 +128,8 @@ class Fusion {
   // Introspection for tests and benchmarks.
   std::size_t buffered_states() const { return buffer_.size(); }
   std::size_t pending_measurements() const { return pending_.size(); }
+  // The stamp (before the delay) of the newest pose waiting for the IMU, -1 when none waits.
+  int64_t newest_pending_pose_t_ns() const { return pending_.empty() ? -1 : pending_.back().pose.t_ns; }
 
  private:
   struct Entry {

@@ -266,6 +266,7 @@ TEST(FusionBadInput, AWaitingOutlierThatResetsTheFilterIsHandled) {
   good.t_ns += 10 * kMs;
   EXPECT_EQ(f.add_pose(outlier), PoseStatus::kPending);
   EXPECT_EQ(f.add_pose(good), PoseStatus::kPending);
+  EXPECT_EQ(f.newest_pending_pose_t_ns(), good.t_ns);
   ImuSample u;
   u.t_ns = good.t_ns + 10 * kMs;
   u.accel_b_mps2 = f.output().state.q_w_b.conjugate() * Vec3(0, 0, 9.81);
@@ -273,6 +274,8 @@ TEST(FusionBadInput, AWaitingOutlierThatResetsTheFilterIsHandled) {
   EXPECT_EQ(f.health().rejection_resets, 1u);
   EXPECT_FALSE(f.initialised());
   EXPECT_EQ(f.pending_measurements(), 0u);
+  EXPECT_EQ(f.newest_pending_pose_t_ns(), -1);  // dropped, never applied
+  EXPECT_LT(f.health().last_applied_pose_t_ns, outlier.t_ns);
   u.t_ns += 20 * kMs;
   f.add_imu(u);
   good.t_ns = u.t_ns;
