@@ -21,6 +21,7 @@ std::optional<std::string> SimOptions::validate() const {
     return "scenario file '" + scenario + "' does not exist";
   if (!(start_timeout_s > 0)) return "start timeout must be > 0 s";
   if (!(stop_grace_s > 0)) return "stop grace must be > 0 s";
+  if (sim_nice < 0 || sim_nice > 19) return "simulator niceness must be in [0, 19]";
   return std::nullopt;
 }
 
@@ -53,6 +54,7 @@ std::vector<std::string> SimRunner::sim_command() const {
   if (opt_.lockstep && opt_.lockstep_max_speed > 0) {
     cmd.insert(cmd.end(), {"--lockstep-max-speed", std::to_string(opt_.lockstep_max_speed)});
   }
+  if (opt_.sim_nice > 0) cmd.insert(cmd.end(), {"--nice", std::to_string(opt_.sim_nice)});
   cmd.insert(cmd.end(), opt_.sim_args.begin(), opt_.sim_args.end());
   return cmd;
 }
@@ -100,6 +102,7 @@ void SimRunner::start() {
 }
 
 pid_t SimRunner::daemon_pid() const { return daemon_ ? daemon_->pid() : 0; }
+pid_t SimRunner::sim_pid() const { return sim_ ? sim_->pid() : 0; }
 
 void SimRunner::restart_daemon() {
   if (daemon_ && daemon_->running()) throw std::runtime_error("kestreld is still running");

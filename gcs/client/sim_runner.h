@@ -34,6 +34,9 @@ struct SimOptions {
   double stop_grace_s = 5.0;      // SIGINT -> SIGKILL
   std::vector<std::string> daemon_args;  // more kestreld options, e.g. {"--odometry", "sim-truth"}
   std::vector<std::string> sim_args;     // more kestrel-sim options
+  // kestrel-sim --nice: the stand-in hardware yields the CPU to the daemons (whose latency is
+  // measured) when they share a machine; 0 for none.
+  int sim_nice = 10;
   bool pair_local_key = true;   // authorize this user's key (false: an unpaired vehicle, for tests)
   bool allow_goal_pose = true;  // kestreld --allow-goal-pose
 
@@ -57,6 +60,7 @@ class SimRunner {
   // kestreld's pid (0 when not running), and a fresh kestreld with the same command line after the
   // old one ended (e.g. was killed): tests of a daemon crash mid-flight.
   pid_t daemon_pid() const;
+  pid_t sim_pid() const;  // kestrel-sim's (0 when not running)
   void restart_daemon();
 
   const std::string& run_dir() const { return run_dir_; }

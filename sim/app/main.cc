@@ -6,12 +6,15 @@
 // zr300.enabled the simulated ZR300 (sim/zr300) serves its raw streams on a Unix socket, its bytes
 // accounted in lockstep; --export-euroc writes a scenario as an ASL/EuRoC folder instead.
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <iostream>
 #include <memory>
@@ -62,6 +65,7 @@ struct Options {
   std::string zr300_socket;  // empty: /tmp/kestrel-<vehicle>-zr300.sock; "none": no ZR300
   std::string export_euroc;  // a folder: write the scenario as an ASL/EuRoC dataset and exit
   std::string faults;        // a fault file (sim/faults/fault.h); empty: none (commands still work)
+  int nice = 0;              // added to the scheduling niceness before any thread starts
 };
 
 void install_signals() {
@@ -369,7 +373,19 @@ int main(int argc, char** argv) {
                  "Fault file: faults injected at simulated times (sim/faults/fault.h; more on the control "
                  "socket: fault KIND key=value ...)")
       ->check(CLI::ExistingFile);
+  app.add_option("--nice", opt.nice,
+                 "Lower the simulator's CPU priority by this much (0-19; the stand-in hardware should "
+                 "not take the CPU from the daemon it serves when both share a machine)")
+      ->check(CLI::Range(0, 19));
   CLI11_PARSE(app, argc, argv);
+  if (opt.nice > 0) {
+    // The calling thread only (Linux); every thread the simulator starts afterwards inherits it.
+    errno = 0;
+    const int now = getpriority(PRIO_PROCESS, 0);
+    if (errno == 0 && setpriority(PRIO_PROCESS, 0, now + opt.nice) != 0) {
+      std::cerr << "kestrel-sim: --nice " << opt.nice << ": " << std::strerror(errno) << std::endl;
+    }
+  }
   install_signals();
   try {
     return run(opt);

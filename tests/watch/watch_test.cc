@@ -9,8 +9,11 @@
 
 #include <cctype>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -72,6 +75,37 @@ class WatchFleet : public ::testing::Test {
   static inline std::vector<std::string> vehicles_;
   static inline std::vector<std::unique_ptr<SimRunner>> runners_;
 };
+
+// The niceness of every thread of a process (/proc/PID/task/TID/stat, field 19).
+std::vector<int> thread_niceness(pid_t pid) {
+  std::vector<int> out;
+  for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    std::ifstream in(task.path() / "stat");
+    std::string line;
+    std::getline(in, line);
+    const size_t close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream fields(line.substr(close + 2));  // from field 3 (state) on
+    std::string f;
+    for (int i = 3; i <= 19 && (fields >> f); ++i) {
+      if (i == 19) out.push_back(std::stoi(f));
+    }
+  }
+  return out;
+}
+
+// GIVEN the vehicles started by SimRunner (kestrel sim / demo)
+// THEN every thread of the simulator runs 10 nicer than the daemon, so the stand-in hardware does
+// not take the CPU from the daemon whose latency is measured.
+TEST_F(WatchFleet, TheSimulatorYieldsTheCpuToTheDaemon) {
+  for (const auto& r : runners_) {
+    const std::vector<int> daemon = thread_niceness(r->daemon_pid());
+    const std::vector<int> sim = thread_niceness(r->sim_pid());
+    ASSERT_FALSE(daemon.empty());
+    ASSERT_FALSE(sim.empty());
+    for (int n : sim) EXPECT_EQ(n, daemon.front() + 10);
+  }
+}
 
 // GIVEN two simulated vehicles on the domain
 // WHEN `kestrel watch --once --json` runs without --vehicle
