@@ -563,6 +563,11 @@ int main(int argc, char** argv) {
                        "Campaign: folder of the flight logs (MCAP), missions and campaign.json "
                        "(default campaign-<odometry>[-quick])");
   demo_cmd->add_option("--jobs", demo.flights.jobs, "Campaign: flights at once")->capture_default_str();
+  demo_cmd->add_option("--sim-nice", demo.flights.sim_nice,
+                       "Campaign: start kestrel-sim this much nicer (0-19), so the simulators yield the "
+                       "CPU to the daemons whose latency is measured (and to every other program)")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   demo_cmd->add_option("--only", demo.flights.only,
                        "Campaign: fly only these experiments (repeatable: hover/indoor, step/outdoor, square, ...)");
   demo_cmd->add_option("--vio-config", demo.flights.vio_config,

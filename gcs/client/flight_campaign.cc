@@ -337,6 +337,7 @@ ExperimentResult fly(const FlightCampaignOptions& o, const Spec& s, int index, s
                             : root(s.condition == "outdoor" ? "config/vio_outdoor.yaml" : "config/vio_indoor.yaml");
   so.seed = s.seed;
   so.lockstep = true;
+  so.sim_nice = o.sim_nice;
   so.lockstep_max_speed = o.lockstep_max_speed;
   so.bin_dir = o.bin_dir;
   so.log_to_files = true;
@@ -487,6 +488,7 @@ nlohmann::json paper_json(const PaperTable& p) {
 std::optional<std::string> FlightCampaignOptions::validate() const {
   if (odometry != "sim-truth" && odometry != "vio") return "odometry must be sim-truth or vio, not '" + odometry + "'";
   if (jobs < 1 || jobs > 8) return "jobs must be 1..8";
+  if (sim_nice < 0 || sim_nice > 19) return "sim nice must be 0..19";
   if (out_dir.empty()) return "an output folder is needed";
   if (!fs::is_directory(root_dir + "/missions/examples")) return "no missions/examples in '" + root_dir + "'";
   if (!(experiment_timeout_s > 0)) return "the experiment timeout must be > 0 s";

@@ -54,6 +54,7 @@ struct FlightCampaignOptions {
   std::uint64_t seed = 1;
   int jobs = 2;  // experiments flown at once (each is kestrel-sim + kestreld)
   double lockstep_max_speed = 0;  // simulated s per wall s, 0: as fast as possible
+  int sim_nice = 0;  // kestrel-sim --nice (0-19): the simulators yield the CPU to the daemons
   std::vector<std::string> only;  // experiment names ("hover/indoor", "square"); empty: all
   double experiment_timeout_s = 900;  // wall time per experiment
   std::string vehicle_params;  // kestreld --vehicle-params (kestrel calib sysid -o), "" = the configs'

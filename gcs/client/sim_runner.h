@@ -34,9 +34,10 @@ struct SimOptions {
   double stop_grace_s = 5.0;      // SIGINT -> SIGKILL
   std::vector<std::string> daemon_args;  // more kestreld options, e.g. {"--odometry", "sim-truth"}
   std::vector<std::string> sim_args;     // more kestrel-sim options
-  // kestrel-sim --nice: the stand-in hardware yields the CPU to the daemons (whose latency is
-  // measured) when they share a machine; 0 for none.
-  int sim_nice = 10;
+  // kestrel-sim --nice: the stand-in hardware yields the CPU to the daemon (whose latency is
+  // measured) when they share a machine. 0 by default: a nicer simulator also yields to every
+  // other program, and in lockstep the whole flight then waits for it.
+  int sim_nice = 0;
   bool pair_local_key = true;   // authorize this user's key (false: an unpaired vehicle, for tests)
   bool allow_goal_pose = true;  // kestreld --allow-goal-pose
 

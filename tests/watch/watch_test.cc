@@ -44,6 +44,7 @@ class WatchFleet : public ::testing::Test {
       options.log_to_files = true;
       // The second vehicle publishes odometry (the simulator's true state, issue 5's stand-in).
       if (i == 1) options.daemon_args = {"--odometry", "sim-truth"};
+      options.sim_nice = i == 0 ? 10 : 0;  // kestrel-sim --nice
       auto runner = std::make_unique<SimRunner>(options);
       runner->start();
       vehicles_.push_back(v);
@@ -94,16 +95,17 @@ std::vector<int> thread_niceness(pid_t pid) {
   return out;
 }
 
-// GIVEN the vehicles started by SimRunner (kestrel sim / demo)
-// THEN every thread of the simulator runs 10 nicer than the daemon, so the stand-in hardware does
-// not take the CPU from the daemon whose latency is measured.
-TEST_F(WatchFleet, TheSimulatorYieldsTheCpuToTheDaemon) {
-  for (const auto& r : runners_) {
-    const std::vector<int> daemon = thread_niceness(r->daemon_pid());
-    const std::vector<int> sim = thread_niceness(r->sim_pid());
+// GIVEN a vehicle started with sim_nice 10 (kestrel-sim --nice 10) and one without
+// THEN every thread of the first's simulator runs 10 nicer than its daemon, so the stand-in
+// hardware does not take the CPU from the daemon whose latency is measured; the second's as nice
+// as its daemon.
+TEST_F(WatchFleet, ANicerSimulatorYieldsTheCpuToTheDaemon) {
+  for (size_t i = 0; i < runners_.size(); ++i) {
+    const std::vector<int> daemon = thread_niceness(runners_[i]->daemon_pid());
+    const std::vector<int> sim = thread_niceness(runners_[i]->sim_pid());
     ASSERT_FALSE(daemon.empty());
     ASSERT_FALSE(sim.empty());
-    for (int n : sim) EXPECT_EQ(n, daemon.front() + 10);
+    for (int n : sim) EXPECT_EQ(n, daemon.front() + (i == 0 ? 10 : 0)) << "vehicle " << i;
   }
 }
 
