@@ -126,7 +126,8 @@ constexpr std::array kDefinitions = {
         "float32 image_latency_p50_ms\nfloat32 image_latency_p99_ms\n"
         "uint32 image_latency_samples\n"
         "string failsafe_state\nstring failsafe_reason\nstring prearm\n"
-        "float32 image_arrival_latency_p50_ms\nfloat32 image_arrival_latency_p99_ms\n"},
+        "float32 image_arrival_latency_p50_ms\nfloat32 image_arrival_latency_p99_ms\n"
+        "string prearm_categories\n"},
     Definition{
         "kestrel_msgs/LinkHealth",
         "std_msgs/Header header\nstring vehicle\nstring port\nfloat32 broadcast_rate_hz\n"

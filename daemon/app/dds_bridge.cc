@@ -209,6 +209,7 @@ void DdsBridge::publish_status(const N1Driver& driver, const DaemonHealth& healt
   dds::set_string(s->failsafe_state, health.failsafe_state);
   dds::set_string(s->failsafe_reason, health.failsafe_reason);
   dds::set_string(s->prearm, health.prearm);
+  dds::set_string(s->prearm_categories, health.prearm_categories);
   impl_->status.write(*s, stamp_ns);
 
   dds::Sample<msgs::LinkHealth> l;

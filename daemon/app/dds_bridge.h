@@ -44,6 +44,7 @@ struct DaemonHealth {
   std::string failsafe_state = "none";
   std::string failsafe_reason;
   std::string prearm;
+  std::string prearm_categories;  // one per prearm failure, same order, joined by "; "
 };
 
 /// One odometry sample for nav_msgs/Odometry: pose of `child_frame_id` in `frame_id`, twist in

@@ -603,6 +603,7 @@ int run(const Args& args) {
       health.failsafe_state = safety.state();
       health.failsafe_reason = safety.reason();
       health.prearm = safety.prearm();
+      health.prearm_categories = safety.prearm_categories();
       health.odometry_source = odometry_source;
       if (position && position->odometry()) {
         health.odometry_age_ns = now - position->odometry()->stamp_ns;

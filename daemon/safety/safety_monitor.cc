@@ -291,37 +291,48 @@ std::string SafetyMonitor::mission_fence_breach(const Eigen::Vector3d& p) const 
   return "";
 }
 
-std::vector<std::string> SafetyMonitor::prearm_failures() const {
+std::vector<PrearmFailure> SafetyMonitor::prearm_failures() const {
   const SafetyInputs& in = last_;
   const PrearmOptions& p = options_.prearm;
-  std::vector<std::string> out;
-  if (!in.autopilot_link_up) out.push_back("no N1 telemetry");
+  std::vector<PrearmFailure> out;
+  if (!in.autopilot_link_up) out.push_back({"autopilot", "no N1 telemetry"});
   else if (in.broadcast_rate_hz < p.min_broadcast_rate_hz) {
-    out.push_back(format("N1 telemetry at %.1f Hz < %.1f Hz", in.broadcast_rate_hz, p.min_broadcast_rate_hz));
+    out.push_back({"autopilot", format("N1 telemetry at %.1f Hz < %.1f Hz", in.broadcast_rate_hz,
+                                       p.min_broadcast_rate_hz)});
   }
-  if (!in.battery_valid || !std::isfinite(in.battery_pct)) out.push_back("battery level unknown");
-  else if (in.battery_pct < p.min_battery_pct) {
-    out.push_back(format("battery %.0f %% < %.0f %%", in.battery_pct, p.min_battery_pct));
+  if (!in.battery_valid || !std::isfinite(in.battery_pct)) {
+    out.push_back({"battery", "battery level unknown"});
+  } else if (in.battery_pct < p.min_battery_pct) {
+    out.push_back({"battery", format("battery %.0f %% < %.0f %%", in.battery_pct, p.min_battery_pct)});
   }
   if (in.position_control) {
     if (p.require_calibration && !in.calibration_present) {
-      out.push_back("no actuator calibration loaded (kestreld --calibration)");
+      out.push_back({"calibration", "no actuator calibration loaded (kestreld --calibration)"});
     }
     if (p.require_calibration && in.calibration_present) {
-      for (const std::string& why : in.calibration_problems) out.push_back("stale calibration: " + why);
+      for (const std::string& why : in.calibration_problems) {
+        out.push_back({"calibration", "stale calibration: " + why});
+      }
     }
     bool diverged = false;
     if (p.require_estimator) {
-      if (auto why = estimator_problem(in, &diverged)) out.push_back("estimator: " + *why);
+      if (auto why = estimator_problem(in, &diverged)) out.push_back({"estimator", "estimator: " + *why});
     }
   }
   const GeofenceOptions& g = options_.geofence;
   if (g.enabled) {
-    if (!(g.max_height_m > 0.0 && g.max_distance_m > 0.0)) out.push_back("geofence invalid");
-    if (in.p_w_m && in.p_w_m->head<2>().norm() > g.max_distance_m) out.push_back("outside the geofence");
+    if (!(g.max_height_m > 0.0 && g.max_distance_m > 0.0)) {
+      out.push_back({"geofence", "geofence invalid"});
+    }
+    if (in.p_w_m && in.p_w_m->head<2>().norm() > g.max_distance_m) {
+      out.push_back({"geofence", "outside the geofence"});
+    }
   }
   for (Failsafe f : {Failsafe::kBatteryCritical, Failsafe::kGeofence, Failsafe::kEstimatorDiverged}) {
-    if (is_active(f)) out.push_back(std::string(failsafe_name(f)) + ": " + conditions_[static_cast<int>(f)].reason);
+    if (is_active(f)) {
+      out.push_back({"failsafe", std::string(failsafe_name(f)) + ": " +
+                                     conditions_[static_cast<int>(f)].reason});
+    }
   }
   return out;
 }
@@ -329,10 +340,10 @@ std::vector<std::string> SafetyMonitor::prearm_failures() const {
 std::optional<std::string> SafetyMonitor::gate(CommandIntent intent, int64_t now_ns) {
   if (intent == CommandIntent::kOther) return std::nullopt;
   if (intent == CommandIntent::kTakeOff) {
-    const std::vector<std::string> failures = prearm_failures();
+    const std::vector<PrearmFailure> failures = prearm_failures();
     if (!failures.empty()) {
       std::string why = "take-off refused: pre-arm checks failed: ";
-      for (size_t i = 0; i < failures.size(); ++i) why += (i ? "; " : "") + failures[i];
+      for (size_t i = 0; i < failures.size(); ++i) why += (i ? "; " : "") + failures[i].reason;
       return why;
     }
   }

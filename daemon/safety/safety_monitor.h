@@ -83,6 +83,13 @@ struct SafetyInputs {
 };
 
 /// A response for the daemon to execute now.
+/// One failed pre-arm check: what it concerns ("autopilot", "battery", "calibration",
+/// "estimator", "geofence", "failsafe") and why, in words.
+struct PrearmFailure {
+  std::string category;
+  std::string reason;
+};
+
 struct FailsafeEvent {
   Failsafe cause = Failsafe::kGcsLink;
   Action action = Action::kReport;
@@ -113,7 +120,7 @@ class SafetyMonitor {
   /// or nothing. A command let through after every condition cleared confirms and clears the latch.
   std::optional<std::string> gate(CommandIntent intent, int64_t now_ns);
   /// The pre-arm checks on the last inputs: empty when ready to take off.
-  std::vector<std::string> prearm_failures() const;
+  std::vector<PrearmFailure> prearm_failures() const;
 
   /// The engaged (latched) failsafe, if any.
   const std::optional<FailsafeEvent>& engaged() const { return engaged_; }

@@ -90,7 +90,15 @@ void SafetyStage::execute(const FailsafeEvent& e, int64_t now_ns) {
 
 std::string SafetyStage::prearm() const {
   std::string s;
-  for (const std::string& f : monitor_.prearm_failures()) s += (s.empty() ? "" : "; ") + f;
+  for (const PrearmFailure& f : monitor_.prearm_failures()) s += (s.empty() ? "" : "; ") + f.reason;
+  return s;
+}
+
+std::string SafetyStage::prearm_categories() const {
+  std::string s;
+  for (const PrearmFailure& f : monitor_.prearm_failures()) {
+    s += (s.empty() ? "" : "; ") + f.category;
+  }
   return s;
 }
 

@@ -53,7 +53,9 @@ class SafetyStage {
   /// For the status: "none" or the engaged response; the summary line; the pre-arm failures.
   std::string state() const { return monitor_.state_name(); }
   std::string reason() const { return monitor_.summary(); }
+  /// The pre-arm failures joined by "; " (prearm) and their categories in the same order.
   std::string prearm() const;
+  std::string prearm_categories() const;
   /// Log lines (the monitor's notes and the actions taken) since the last call.
   std::vector<std::string> take_notes();
 

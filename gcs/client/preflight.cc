@@ -24,17 +24,28 @@ std::string category_of(const std::string& r) {
   return "failsafe";
 }
 
+std::vector<std::string> split_list(const std::string& joined) {
+  std::vector<std::string> out;
+  size_t from = 0;
+  while (from < joined.size()) {
+    size_t end = joined.find("; ", from);
+    if (end == std::string::npos) end = joined.size();
+    if (end > from) out.push_back(joined.substr(from, end - from));
+    from = end + 2;
+  }
+  return out;
+}
+
 }  // namespace
 
-std::vector<PreflightCheck> preflight_checks(const std::string& prearm) {
+std::vector<PreflightCheck> preflight_checks(const std::string& prearm,
+                                             const std::string& prearm_categories) {
+  const std::vector<std::string> reasons = split_list(prearm);
+  const std::vector<std::string> categories = split_list(prearm_categories);
+  const bool paired = categories.size() == reasons.size();
   std::vector<PreflightCheck> out;
-  size_t from = 0;
-  while (from < prearm.size()) {
-    size_t end = prearm.find("; ", from);
-    if (end == std::string::npos) end = prearm.size();
-    const std::string r = prearm.substr(from, end - from);
-    if (!r.empty()) out.push_back({category_of(r), r});
-    from = end + 2;
+  for (size_t i = 0; i < reasons.size(); ++i) {
+    out.push_back({paired ? categories[i] : category_of(reasons[i]), reasons[i]});
   }
   return out;
 }
@@ -61,7 +72,8 @@ int run_preflight(const PreflightArgs& a, std::ostream& out, std::ostream& err) 
     return kExitTimeout;
   }
   const std::string prearm(dds::str(status->prearm));
-  const std::vector<PreflightCheck> checks = preflight_checks(prearm);
+  const std::vector<PreflightCheck> checks =
+      preflight_checks(prearm, std::string(dds::str(status->prearm_categories)));
   const bool ready = checks.empty();
   if (a.json) {
     nlohmann::json j;

@@ -24,8 +24,11 @@ struct PreflightCheck {
   std::string reason;
 };
 
-/// The pre-arm failures of a status' `prearm` field ("a; b; c"), each with its category.
-std::vector<PreflightCheck> preflight_checks(const std::string& prearm);
+/// The pre-arm failures of a status' `prearm` field ("a; b; c"), each with its category from
+/// `prearm_categories` (the daemon's, same order). A daemon that does not send them (older), or
+/// whose lists do not pair up, gets categories guessed from the reasons' words.
+std::vector<PreflightCheck> preflight_checks(const std::string& prearm,
+                                             const std::string& prearm_categories = "");
 
 int run_preflight(const PreflightArgs& args, std::ostream& out, std::ostream& err);
 

@@ -68,5 +68,19 @@ TEST(CalibrationAge, PreflightGroupsThePrearmFailures) {
   EXPECT_TRUE(gcs::preflight_checks("").empty());
 }
 
+// The daemon's own categories win over the words of the reasons (a failsafe whose reason says
+// "battery" stays a failsafe); lists that do not pair up fall back to the words.
+TEST(CalibrationAge, PreflightTakesTheDaemonsCategories) {
+  const std::string prearm = "battery_critical: battery 8 % < 10 %; no N1 telemetry";
+  const auto checks = gcs::preflight_checks(prearm, "failsafe; autopilot");
+  ASSERT_EQ(checks.size(), 2u);
+  EXPECT_EQ(checks[0].category, "failsafe");
+  EXPECT_EQ(checks[0].reason, "battery_critical: battery 8 % < 10 %");
+  EXPECT_EQ(checks[1].category, "autopilot");
+  const auto unpaired = gcs::preflight_checks(prearm, "failsafe");
+  ASSERT_EQ(unpaired.size(), 2u);
+  EXPECT_EQ(unpaired[1].category, "autopilot");
+}
+
 }  // namespace
 }  // namespace kestrel::calibration

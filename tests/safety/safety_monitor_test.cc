@@ -55,9 +55,10 @@ TEST(SafetyMonitor, StaleCalibrationFailsPrearm) {
   SafetyInputs in = flying(0);
   in.calibration_problems = {"actuator calibration x.yaml is 100.0 days old"};
   m.step(in);
-  const std::vector<std::string> f = m.prearm_failures();
+  const std::vector<PrearmFailure> f = m.prearm_failures();
   ASSERT_EQ(f.size(), 1u);
-  EXPECT_EQ(f[0], "stale calibration: actuator calibration x.yaml is 100.0 days old");
+  EXPECT_EQ(f[0].category, "calibration");
+  EXPECT_EQ(f[0].reason, "stale calibration: actuator calibration x.yaml is 100.0 days old");
   const auto why = m.gate(CommandIntent::kTakeOff, 0);
   ASSERT_TRUE(why.has_value());
   EXPECT_NE(why->find("stale calibration"), std::string::npos) << *why;
@@ -291,7 +292,12 @@ TEST(SafetyMonitor, PrearmListsEveryReason) {
   EXPECT_NE(why->find("battery 35 % < 40 %"), std::string::npos) << *why;
   EXPECT_NE(why->find("no actuator calibration"), std::string::npos) << *why;
   EXPECT_NE(why->find("estimator: test not initialised"), std::string::npos) << *why;
-  EXPECT_EQ(m.prearm_failures().size(), 4u);
+  const std::vector<PrearmFailure> f = m.prearm_failures();
+  ASSERT_EQ(f.size(), 4u);
+  EXPECT_EQ(f[0].category, "autopilot");
+  EXPECT_EQ(f[1].category, "battery");
+  EXPECT_EQ(f[2].category, "calibration");
+  EXPECT_EQ(f[3].category, "estimator");
 }
 
 }  // namespace
