@@ -22,7 +22,8 @@ imu:                             # continuous-time noise of the autopilot IMU (M
 pose_sensor:                     # the VIO pose T_o_v
   delay_s: 0.0                   # [s] a pose stamped t belongs to IMU time t - delay_s
   position_noise_m: 0.02         # [m] std dev per axis
-  attitude_noise_rad: 0.02       # [rad] std dev per axis
+  attitude_noise_rad: 0.09       # [rad] std dev per axis (the flown MSF's pose_noise_meas_q; 0.02 let the
+                                 # VIO's hover tilt wander through: campaign seeds 1-3, hover)
   use_measurement_covariance: false  # true: use each pose's covariance (MSF pose_use_fixed_covariance: true)
   max_age_s: 0.5                 # [s] poses older than the newest IMU sample by more: rejected (too old)
   max_ahead_s: 0.1               # [s] poses later than the newest IMU sample wait for it, up to this far
