@@ -107,3 +107,7 @@ zero_velocity_update:
   min_no_motion_time_s: 1.0            # static this long before the update [s]
 initialisation:
   static_window_s: 0.1                 # accelerometer mean over this window gives gravity [s]
+  # Off (session 7): hover_60s improves with it (RMS 2.9 -> 1.1 mm), the gentle Monte-Carlo NEES
+  # does not (68 -> 51 % of frames inside); daemon/vio/README.md, "The rest before take-off".
+  rest_zero_rotation: false            # the rest before take-off as a zero rotation [-]
+  rest_pixel_motion_threshold_px: 0.2  # a rest while the image holds still to this [px]

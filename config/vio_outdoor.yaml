@@ -106,3 +106,9 @@ zero_velocity_update:
   min_no_motion_time_s: 1.0            # static this long before the update [s]
 initialisation:
   static_window_s: 0.1                 # accelerometer mean over this window gives gravity [s]
+  # Off (session 7): the synthetic slow side keeps its scale with it (9 gyro-noise seeds 0.937 ->
+  # 0.978), the exported square does not (end drift 0.66 -> 1.00 %, NEES mean 9.2 -> 12.8; its
+  # first 30 s with gyro noise only: distance ratio 0.947 -> 0.923); daemon/vio/README.md,
+  # "The rest before take-off".
+  rest_zero_rotation: false            # the rest before take-off as a zero rotation [-]
+  rest_pixel_motion_threshold_px: 0.2  # a rest while the image holds still to this [px]

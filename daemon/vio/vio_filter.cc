@@ -24,6 +24,9 @@ constexpr int kMinFramesForQuality = 3;
 constexpr int kMinFramesForDepth = 10;
 // The smallest optical-axis component of a bearing used for it [-].
 constexpr double kMinBearingZ = 0.1;
+// options.rest_zero_rotation: an interval is a rest when its mean gyro reading is the bias within
+// this chi^2 (3 dof, 99.9 %).
+constexpr double kRestGateChi2 = 16.27;
 
 }  // namespace
 
@@ -129,46 +132,105 @@ bool VioFilter::initialise(int64_t t_ns) {
     imu_.pop_front();
   }
   initialised_ = true;
+  rest_ = options_.rest_zero_rotation;  // the initialisation takes the IMU as resting
   return true;
 }
 
-void VioFilter::predict_to(int64_t t_ns, bool* inertial_static) {
+void VioFilter::predict_to(int64_t t_ns, bool* inertial_static, bool* zero_rotation) {
   *inertial_static = true;
+  *zero_rotation = false;
+  // The interval's steps: every queued sample up to t_ns (each integrated up to its own stamp),
+  // then the remainder with the next sample, or the last one held when none has arrived yet.
+  struct Step {
+    ImuSample s;
+    int64_t t_end;
+  };
+  std::vector<Step> steps;
+  size_t consumed = 0;
+  for (; consumed < imu_.size() && imu_[consumed].t_ns <= t_ns; ++consumed) {
+    steps.push_back({imu_[consumed], imu_[consumed].t_ns});
+  }
+  const int64_t t_last = steps.empty() ? t_ns_ : std::max(t_ns_, steps.back().t_end);
+  if (t_last < t_ns) {
+    if (consumed < imu_.size()) {
+      steps.push_back({imu_[consumed], t_ns});
+    } else if (consumed > 0) {
+      steps.push_back({imu_[consumed - 1], t_ns});
+    } else if (have_last_imu_) {
+      steps.push_back({last_imu_, t_ns});
+    }
+  }
+  // options.rest_zero_rotation: before take-off, an interval whose mean gyro reading z is the bias
+  // within its noise is a rest: the true rotation is zero, so the gyro informs the bias only,
+  //   z = bg + n,  Cov n = q / T  (q the gyro noise density, T the interval),
+  // and the attitude and the bearings do not move (ROVIO's prediction would rotate them by the
+  // reading's noise and the bias error: on a weakly exciting flight that random walk, correlated
+  // across all bearings, is what the scale absorbs; daemon/vio/README.md, session 7).
+  Vec3 z = Vec3::Zero();
+  double T = 0.0;
+  bool rest = false;
+  if (rest_) {
+    int64_t t = t_ns_;
+    for (const Step& st : steps) {
+      const double dt = static_cast<double>(st.t_end - t) / kNsPerS;
+      if (dt <= 0.0) continue;
+      z += dt * st.s.gyro_radps;
+      T += dt;
+      t = st.t_end;
+    }
+    if (T > 0.0) {
+      z /= T;
+      const Vec3 r = z - x_.bg_v_radps;
+      const Mat3 S = P_.block<3, 3>(I::kGyroBias, I::kGyroBias) +
+                     Mat3(options_.process_noise.gyro_rad2ps.asDiagonal()) / T;
+      rest = r.dot(S.ldlt().solve(r)) < kRestGateChi2;
+    }
+  }
   PredictionJacobian F;
-  auto step = [&](const ImuSample& s, int64_t t_end) {
-    const double dt = static_cast<double>(t_end - t_ns_) / kNsPerS;
-    if (dt <= 0.0) return;
-    ImuReading m{s.gyro_radps, s.accel_mps2};
+  for (const Step& st : steps) {
+    const double dt = static_cast<double>(st.t_end - t_ns_) / kNsPerS;
+    if (dt <= 0.0) continue;
+    const ImuSample& s = st.s;
+    ImuReading m{rest ? x_.bg_v_radps : s.gyro_radps, s.accel_mps2};
     const State next = predict(x_, m, dt, options_.gravity_mps2, &F);
+    if (rest) {
+      // No rotation: nothing but the bias itself depends on the bias, and (G = -F(:, bg)) the
+      // gyro's noise enters nowhere.
+      F.imu.block<I::kImuDim, 3>(0, I::kGyroBias).setZero();
+      F.imu.block<3, 3>(I::kGyroBias, I::kGyroBias).setIdentity();
+      for (Mat3x21& B : F.lm_imu) B.middleCols<3>(I::kGyroBias).setZero();
+    }
     propagate_covariance(x_, F, options_.process_noise, dt, options_.estimate_extrinsics, &P_);
     x_ = next;
-    t_ns_ = t_end;
+    t_ns_ = st.t_end;
     const double rate = (s.gyro_radps - x_.bg_v_radps).norm();
     const double acc = std::abs((s.accel_mps2 - x_.ba_v_mps2).norm() - options_.gravity_mps2);
     if (rate > options_.inertial_rate_threshold_radps ||
         acc > options_.inertial_accel_threshold_mps2) {
       *inertial_static = false;
     }
-  };
-  while (!imu_.empty() && imu_.front().t_ns <= t_ns) {
-    step(imu_.front(), imu_.front().t_ns);
+  }
+  for (size_t k = 0; k < consumed; ++k) {
     last_imu_ = imu_.front();
     have_last_imu_ = true;
     imu_.pop_front();
   }
-  if (t_ns_ < t_ns) {
-    // The remainder with the next sample, or the last one held when none has arrived yet.
-    if (!imu_.empty()) {
-      step(imu_.front(), t_ns);
-    } else if (have_last_imu_) {
-      step(last_imu_, t_ns);
-    } else {
-      t_ns_ = t_ns;
-    }
+  if (t_ns_ < t_ns && steps.empty()) t_ns_ = t_ns;
+  if (rest) {
+    // The bias update: H = [0 .. I (bg) .. 0], R = q / T.
+    const Mat3 S = P_.block<3, 3>(I::kGyroBias, I::kGyroBias) +
+                   Mat3(options_.process_noise.gyro_rad2ps.asDiagonal()) / T;
+    const Eigen::LDLT<Mat3> ldlt(S);
+    const Eigen::MatrixXd PHt = P_.middleCols<3>(I::kGyroBias);
+    const Eigen::MatrixXd K = ldlt.solve(PHt.transpose()).transpose();
+    x_ = boxplus(x_, K * (z - x_.bg_v_radps));
+    P_.noalias() -= K * PHt.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    *zero_rotation = true;
   }
 }
 
-void VioFilter::update(FrameReport* report, int* moving, int* measured) {
+void VioFilter::update(FrameReport* report, int* moving, int* measured, int* rest_moving) {
   const int first = options_.end_level;
   const int last = options_.start_level;
   const double sigma2 = options_.intensity_noise_var;
@@ -176,6 +238,7 @@ void VioFilter::update(FrameReport* report, int* moving, int* measured) {
   const double s2_px = options_.alignment_noise_px * options_.alignment_noise_px;
   const int n = x_.dim();
   *moving = 0;
+  *rest_moving = 0;
   *measured = 0;
 
   // Gate every active feature with a patch alignment around its predicted pixel.
@@ -233,6 +296,9 @@ void VioFilter::update(FrameReport* report, int* moving, int* measured) {
       // (trajectory_gentle: 75 % of the distance lost).
       if ((al.uv - tr.static_anchor_uv_px).norm() > options_.pixel_motion_threshold_px) {
         ++*moving;
+      }
+      if ((al.uv - tr.static_anchor_uv_px).norm() > options_.rest_pixel_motion_threshold_px) {
+        ++*rest_moving;
       }
     }
     tr.last_uv_px = al.uv;
@@ -678,10 +744,10 @@ FrameReport VioFilter::process_image(const ImageView& image) {
   if (image.t_ns <= t_ns_) return report;  // stale image
   const double dt_s = static_cast<double>(image.t_ns - t_ns_) / kNsPerS;
   bool inertial_static = true;
-  predict_to(image.t_ns, &inertial_static);
+  predict_to(image.t_ns, &inertial_static, &report.zero_rotation_update);
   report.initialised = true;
-  int moving = 0, measured = 0;
-  update(&report, &moving, &measured);
+  int moving = 0, measured = 0, rest_moving = 0;
+  update(&report, &moving, &measured, &rest_moving);
 
   // Static detection (ROVIO's image motion detection): with at least min_feature_count_for_static
   // measured features, static when fewer than moving_features_ratio of them moved more than
@@ -694,6 +760,15 @@ FrameReport VioFilter::process_image(const ImageView& image) {
       (measured >= options_.min_feature_count_for_static ? vision_static : inertial_static);
   no_motion_time_s_ = report.is_static ? no_motion_time_s_ + dt_s : 0.0;
   if (!report.is_static) moved_ = true;
+  // options.rest_zero_rotation: the next interval is a rest only while the image holds still to
+  // the stricter rest_pixel_motion_threshold_px (a slow start stays "static" to the 1 px of the
+  // static detection for seconds while it already turns by a few mrad/s, which the zero-rotation
+  // prediction would miss and the bias would absorb: trajectory_gentle, daemon/vio/README.md).
+  // With too few measured features (the first frames) the image does not judge: the rest goes on
+  // while the static detection (then inertial) holds.
+  rest_ = rest_ && !moved_ &&
+          (measured < options_.min_feature_count_for_static ||
+           static_cast<double>(rest_moving) < options_.moving_features_ratio * measured);
   if (!report.is_static) {
     for (FeatureTrack& tr : tracks_) tr.static_anchor_uv_px = tr.last_uv_px;
   }

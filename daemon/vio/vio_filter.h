@@ -91,6 +91,9 @@ struct FrameReport {
   int iterations = 0;  // of the iterated update
   bool is_static = false;
   bool zero_velocity_update = false;
+  // options.rest_zero_rotation: this interval was predicted as a zero rotation and its mean gyro
+  // reading updated the gyro bias.
+  bool zero_rotation_update = false;
   double mean_patch_error = 0.0;  // over tracked features [intensity]
   // Innovation statistics of the gate: the Mahalanobis distance squared of each gated feature's
   // aligned pixel against its predicted one (chi^2, 2 dof: mean 2 for a consistent filter).
@@ -192,8 +195,11 @@ class VioFilter {
  private:
   FrameReport process_image(const ImageView& image);
   bool initialise(int64_t t_ns);
-  void predict_to(int64_t t_ns, bool* inertial_static);
-  void update(FrameReport* report, int* moving, int* measured);
+  // *zero_rotation: the interval was a rest (options.rest_zero_rotation).
+  void predict_to(int64_t t_ns, bool* inertial_static, bool* zero_rotation);
+  // *rest_moving: measured features that moved more than options.rest_pixel_motion_threshold_px
+  // since the current static run began.
+  void update(FrameReport* report, int* moving, int* measured, int* rest_moving);
   void zero_velocity_update(FrameReport* report);
   void remove_features(FrameReport* report);
   // options.patch_update_min_time_s: re-extracts well-tracked features' patches.
@@ -220,6 +226,7 @@ class VioFilter {
   double no_motion_time_s_ = 0.0;
   double start_depth_m_ = 0.0;  // set_start_scene_depth_m
   bool moved_ = false;          // a frame was not static since the initialisation
+  bool rest_ = false;           // the next interval may be a rest (options.rest_zero_rotation)
   int64_t next_id_ = 0;
   FrameReport last_report_;
   int64_t frames_ = 0;

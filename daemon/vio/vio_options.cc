@@ -78,6 +78,8 @@ void VioOptions::validate() const {
   require(finite_positive(zero_velocity_var_m2ps2), "zero_velocity_update.velocity_var_m2ps2",
           "must be > 0");
   require(finite_positive(init_static_window_s), "initialisation.static_window_s", "must be > 0");
+  require(finite_positive(rest_pixel_motion_threshold_px),
+          "initialisation.rest_pixel_motion_threshold_px", "must be > 0");
 }
 
 VioOptions VioOptions::load(config::Reader r) {
@@ -222,6 +224,9 @@ VioOptions VioOptions::load(config::Reader r) {
     config::Reader i = r.optional_child("initialisation");
     o.init_static_window_s =
         i.optional<double>("static_window_s", o.init_static_window_s, positive);
+    o.rest_zero_rotation = i.optional<bool>("rest_zero_rotation", o.rest_zero_rotation);
+    o.rest_pixel_motion_threshold_px = i.optional<double>(
+        "rest_pixel_motion_threshold_px", o.rest_pixel_motion_threshold_px, positive);
   }
   try {
     o.validate();
@@ -309,6 +314,8 @@ void VioOptions::save(config::Writer w) const {
   z.set("min_no_motion_time_s", min_no_motion_time_s);
   config::Writer i = w.child("initialisation");
   i.set("static_window_s", init_static_window_s);
+  i.set("rest_zero_rotation", rest_zero_rotation);
+  i.set("rest_pixel_motion_threshold_px", rest_pixel_motion_threshold_px);
 }
 
 VioOptions parse_vio_options(const std::string& yaml_text, const std::string& source_name) {

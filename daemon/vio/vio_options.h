@@ -35,7 +35,7 @@
 //                      pixel_motion_threshold_px, moving_features_ratio, min_feature_count}
 //   zero_velocity_update: {enabled, velocity_var_m2ps2, mahalanobis_threshold,
 //                          min_no_motion_time_s}
-//   initialisation: {static_window_s}
+//   initialisation: {static_window_s, rest_zero_rotation, rest_pixel_motion_threshold_px}
 #pragma once
 
 #include <string>
@@ -156,6 +156,17 @@ struct VioOptions {
 
   // Initialisation: the accelerometer mean over this long a window gives gravity's direction.
   double init_static_window_s = 0.1;
+  // Not in ROVIO: the rest before take-off as a zero rotation. While every frame since the
+  // initialisation has been static (static detection above), each image interval whose mean gyro
+  // reading is consistent with the gyro bias (chi^2 3 dof, 99.9 %) is predicted without rotation
+  // (the attitude and the bearings kept, no gyro noise, no bias coupling) and its mean reading
+  // updates the gyro bias with variance q / interval (q the gyro noise density, process_noise):
+  // the bias becomes the whole rest's mean instead of the first init_static_window_s's.
+  bool rest_zero_rotation = false;
+  // An interval is a rest only while fewer than moving_features_ratio of the measured features
+  // (at least min_feature_count_for_static) moved more than this since the static run began [px]
+  // (stricter than pixel_motion_threshold_px: a slow start turns before it is seen to move).
+  double rest_pixel_motion_threshold_px = 0.2;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;

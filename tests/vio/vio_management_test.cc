@@ -138,6 +138,91 @@ TEST(VioStatic, StillSceneIsDetectedAndZeroVelocityUpdatesHoldIt) {
   EXPECT_LT((f.state().p_o_v_m - p0).norm(), 0.005);
 }
 
+// options.rest_zero_rotation (daemon/vio/README.md, session 7): before take-off every image
+// interval of a rest is a zero rotation whose mean gyro reading z measures the bias with variance
+// q / T. With the bias's random walk off, the sequential updates are the closed-form fusion of the
+// initialisation's estimate (its window's mean, variance prior + q / span) with the mean of every
+// later sample (information T_total / q); the attitude and the bearings do not take the readings'
+// noise (no gyro process noise, no bias coupling). A rotating IMU is not a rest.
+TEST(VioStatic, RestBeforeTakeOffMeasuresTheGyroBiasWithEveryReading) {
+  for (const bool rotating : {false, true}) {
+    // GIVEN a still camera over the plane, a gyro bias and white noise of density sqrt(q)
+    // (0.01 rad/s per 5 ms sample), the filter told that density, no bias random walk
+    StillScene s;
+    VioOptions opt;
+    opt.rest_zero_rotation = true;
+    constexpr double kSampleStd = 1e-2;
+    const double q = kSampleStd * kSampleStd * kImuPeriod_ns * 1e-9;
+    opt.process_noise.gyro_rad2ps = Vec3::Constant(q);
+    opt.process_noise.gyro_bias_rad2ps3.setZero();
+    VioFilter f(opt, s.cam);
+    f.set_extrinsics(Quat::Identity(), Vec3::Zero());
+    const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+    std::vector<std::pair<int64_t, Vec3>> gyro;  // every reading fed
+    int rests = 0, frames = 0;
+    Vec3 bg0 = Vec3::Zero(), P0 = Vec3::Zero();
+    int64_t t_init = 0;
+    Eigen::Matrix3d P_att0 = Eigen::Matrix3d::Zero();
+    // WHEN 2.5 s of still frames arrive (rotating: the IMU turns at 0.05 rad/s about its z,
+    // five times the interval mean's noise, while the image stays still)
+    for (int64_t t = 200'000'000; t <= 2'700'000'000; t += kCameraPeriod_ns) {
+      for (; s.t_imu <= t; s.t_imu += kImuPeriod_ns) {
+        ImuSample m;
+        m.t_ns = s.t_imu;
+        m.gyro_radps = s.gyro_bias + kSampleStd * Vec3(s.noise(s.rng), s.noise(s.rng), s.noise(s.rng));
+        if (rotating && s.t_imu > 1'000'000'000) m.gyro_radps.z() += 0.05;
+        m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG);
+        gyro.push_back({m.t_ns, m.gyro_radps});
+        f.add_imu(m);
+      }
+      const FrameReport rep =
+          f.add_image({t, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()});
+      if (!rep.initialised) continue;
+      if (frames++ == 0) {
+        t_init = t;
+        bg0 = f.state().bg_v_radps;
+        P0 = f.covariance().block<3, 3>(StateIndex::kGyroBias, StateIndex::kGyroBias).diagonal();
+        P_att0 = f.covariance().block<3, 3>(StateIndex::kAtt, StateIndex::kAtt);
+        continue;
+      }
+      rests += rep.zero_rotation_update ? 1 : 0;
+      if (!rotating) {
+        ASSERT_TRUE(rep.is_static) << t;
+      }
+    }
+    const Vec3 bg = f.state().bg_v_radps;
+    if (rotating) {
+      // THEN the rotating part is not a rest (its frames are predicted with the readings)
+      EXPECT_GE(rests, 10);
+      EXPECT_LE(rests, 18);
+      continue;
+    }
+    // THEN every interval after the first image is a rest, and the bias is the closed-form fusion
+    // of the initial estimate with the mean of all later readings, its variance 1 / (1/P0 + T/q)
+    EXPECT_EQ(rests, frames - 1);
+    Vec3 sum = Vec3::Zero();
+    int n = 0;
+    for (const auto& [t, w] : gyro) {
+      if (t <= t_init) continue;
+      sum += w;
+      ++n;
+    }
+    const double T = n * kImuPeriod_ns * 1e-9;
+    for (int k = 0; k < 3; ++k) {
+      const double info = 1.0 / P0[k] + T / q;
+      const double expected = (bg0[k] / P0[k] + (T / q) * (sum[k] / n)) / info;
+      EXPECT_NEAR(bg[k], expected, 1e-9) << k;
+      EXPECT_NEAR(f.covariance()(StateIndex::kGyroBias + k, StateIndex::kGyroBias + k),
+                  1.0 / info, 1e-12) << k;
+      // and within 4 sigma of the truth (sigma ~ 0.0015 rad/s: the window's 0.1 s alone ~0.01)
+      EXPECT_LT(std::abs(bg[k] - s.gyro_bias[k]), 4.0 * std::sqrt(1.0 / info)) << k;
+    }
+    // The rest adds no gyro noise to the attitude: its covariance did not grow.
+    const Eigen::Matrix3d P_att = f.covariance().block<3, 3>(StateIndex::kAtt, StateIndex::kAtt);
+    EXPECT_LE(P_att.trace(), P_att0.trace() + 1e-12);
+  }
+}
+
 TEST(VioOutliers, OccludedFeaturesAreRejectedRemovedAndReplaced) {
   // GIVEN a still camera whose image gets a different texture over its left third from 0.5 s on
   StillScene s;

@@ -235,31 +235,41 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
 }
 
 // The loss of the simulated square without the simulator (daemon/vio/README.md, "Gyroscope noise
-// and the scale"): the square's first side as a synthetic flight, 15 m in 30 s with the
-// minimum-jerk profile (peak 0.94 m/s, at most 0.1 m/s^2, like the exported side's minimum snap),
-// over the periodic textured plane at the camera's 1.394 m, the true first depth, exact IMU and
-// then the ZR300's gyro white noise: the same drop as on the export (noise-free 0.984, noise
-// 0.948), which the fast side above (0.48 m/s^2) does not show. Not in the default run (~45 s):
+// and the scale", "The rest before take-off"): the square's first side as a synthetic flight,
+// 15 m in 30 s with the minimum-jerk profile (peak 0.94 m/s, at most 0.1 m/s^2, like the exported
+// side's minimum snap) after 2 s at rest, over the periodic textured plane at the camera's
+// 1.394 m, the true first depth, exact IMU and then the ZR300's gyro white noise. With ROVIO's
+// prediction through the rest the noise lowers the scale (noise-free 0.984, seeds 1-3 0.942 /
+// 0.937 / 0.964, 1-9 mean 0.937), which the fast side above (0.48 m/s^2) does not show; with the
+// rest as a zero rotation (rest_zero_rotation) it holds (noise-free 0.980, seeds 1-3 0.946 /
+// 0.990 / 1.032, 1-9 mean 0.978). Not in the default run (~100 s):
 //   build/tests/kestrel_vio_scale_test --gtest_also_run_disabled_tests --gtest_filter='*SlowSide*'
-TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSide) {
-  // GIVEN the outdoor set with the true first depth and the slow 15 m side
-  VioOptions opt = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
-  opt.init_inverse_distance_per_m = 1.0 / 1.394;
+TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRotation) {
+  // GIVEN the outdoor set with the true first depth and the slow 15 m side, with and without the
+  // rest as a zero rotation
+  VioOptions rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  rest.init_inverse_distance_per_m = 1.0 / 1.394;
+  rest.rest_zero_rotation = true;
+  VioOptions rovio = rest;
+  rovio.rest_zero_rotation = false;
   Line side;
   side.T_s = 30.0;
   side.d_m = Vec3(15.0, 0.0, 0.0);
   side.p0 = Vec3(0.0, 0.0, 1.394);
   constexpr int64_t kEnd_ns = 32'500'000'000;
-  // WHEN it flies with an exact IMU and with 3 seeds of the ZR300's gyro white noise
-  const double clean = fly(opt, side, kEnd_ns, 0.0, 1, /*periodic_plane=*/true).velocity_ratio;
-  double sum = 0.0;
+  // WHEN each flies with 3 seeds of the ZR300's gyro white noise, the rest also with an exact IMU
+  const double clean = fly(rest, side, kEnd_ns, 0.0, 1, /*periodic_plane=*/true).velocity_ratio;
+  double sum_rest = 0.0, sum_rovio = 0.0;
   for (uint32_t seed = 1; seed <= 3; ++seed) {
-    sum += fly(opt, side, kEnd_ns, 0.0018685, seed, /*periodic_plane=*/true).velocity_ratio;
+    sum_rest += fly(rest, side, kEnd_ns, 0.0018685, seed, true).velocity_ratio;
+    sum_rovio += fly(rovio, side, kEnd_ns, 0.0018685, seed, true).velocity_ratio;
   }
-  // THEN the exact IMU keeps the scale within 3 % and the noise lowers it by more than 2 %
-  // (measured 2026-12-23: clean 0.984; noise 0.942, 0.937, 0.964, mean 0.948)
+  // THEN the exact IMU keeps the scale within 3 %; through the rest with ROVIO's prediction the
+  // noise lowers it by more than 2 % (measured 2026-12-23: 0.948 against 0.980), as a zero
+  // rotation it stays within 2 % (0.989)
   EXPECT_NEAR(clean, 1.0, 0.03);
-  EXPECT_LT(sum / 3.0, clean - 0.02);
+  EXPECT_LT(sum_rovio / 3.0, clean - 0.02);
+  EXPECT_NEAR(sum_rest / 3.0, clean, 0.02);
 }
 
 TEST(VioScale, TheAlignedPixelsAreUnbiasedButNotAsPreciseAsClaimed) {
@@ -347,3 +357,4 @@ TEST(VioScale, IdealBearingUpdate) {
 
 }  // namespace
 }  // namespace kestrel::vio
+
