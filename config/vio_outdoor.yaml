@@ -107,7 +107,7 @@ zero_velocity_update:
 initialisation:
   static_window_s: 0.1                 # accelerometer mean over this window gives gravity [s]
   # Off (session 7): the synthetic slow side keeps its scale with it (9 gyro-noise seeds 0.937 ->
-  # 0.978), the exported square does not (end drift 0.66 -> 1.00 %, NEES mean 9.2 -> 12.8; its
+  # 0.985), the exported square does not (end drift 0.66 -> 1.20 %, NEES mean 9.2 -> 11.4; its
   # first 30 s with gyro noise only: distance ratio 0.947 -> 0.923); daemon/vio/README.md,
   # "The rest before take-off".
   rest_zero_rotation: false            # the rest before take-off as a zero rotation [-]

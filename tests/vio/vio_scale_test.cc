@@ -241,8 +241,8 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
 // 1.394 m, the true first depth, exact IMU and then the ZR300's gyro white noise. With ROVIO's
 // prediction through the rest the noise lowers the scale (noise-free 0.984, seeds 1-3 0.942 /
 // 0.937 / 0.964, 1-9 mean 0.937), which the fast side above (0.48 m/s^2) does not show; with the
-// rest as a zero rotation (rest_zero_rotation) it holds (noise-free 0.980, seeds 1-3 0.946 /
-// 0.990 / 1.032, 1-9 mean 0.978). Not in the default run (~100 s):
+// rest as a zero rotation (rest_zero_rotation) it holds (noise-free 0.980, seeds 1-3 0.948 /
+// 0.998 / 1.042, 1-9 mean 0.985). Not in the default run (~100 s):
 //   build/tests/kestrel_vio_scale_test --gtest_also_run_disabled_tests --gtest_filter='*SlowSide*'
 TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRotation) {
   // GIVEN the outdoor set with the true first depth and the slow 15 m side, with and without the
@@ -266,7 +266,7 @@ TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRo
   }
   // THEN the exact IMU keeps the scale within 3 %; through the rest with ROVIO's prediction the
   // noise lowers it by more than 2 % (measured 2026-12-23: 0.948 against 0.980), as a zero
-  // rotation it stays within 2 % (0.989)
+  // rotation it stays within 2 % (0.996)
   EXPECT_NEAR(clean, 1.0, 0.03);
   EXPECT_LT(sum_rovio / 3.0, clean - 0.02);
   EXPECT_NEAR(sum_rest / 3.0, clean, 0.02);
