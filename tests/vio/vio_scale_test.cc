@@ -42,6 +42,21 @@ struct Line {
   Vec3 d_m{1.5, 0.3, 0.0};
   Vec3 p0{0.0, 0.0, 1.0};
   Quat q = Quat(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));
+  // A multirotor's pitch: the camera turned about o's y by atan(tilt_gain a_x / g) toward the
+  // acceleration (the gyro reads the true rate, the accelerometer the specific force in the
+  // turned frame); 0: no rotation at all (the tests above).
+  double tilt_gain = 0.0;
+  double theta(double t) const {
+    double s0, s1, s2;
+    s(t, &s0, &s1, &s2);
+    return std::atan(tilt_gain * s2 * d_m.x() / 9.81);
+  }
+  Quat qt(double t) const { return Quat(Eigen::AngleAxisd(theta(t), Vec3::UnitY())) * q; }
+  Vec3 omega_c(double t) const {
+    const double h = 1e-4;
+    const double dth = (theta(t + h) - theta(t - h)) / (2 * h);
+    return qt(t).conjugate() * Vec3(0, dth, 0);
+  }
   // position factor s0, its first and second time derivatives
   void s(double t, double* s0, double* s1, double* s2) const {
     const double tau = std::clamp((t - t0_s) / T_s, 0.0, 1.0);
@@ -78,7 +93,7 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
   const test::Renderer renderer(cam);
   VioFilter filter(opt, cam);
   filter.set_extrinsics(Quat::Identity(), Vec3::Zero());
-  const Mat3 R_o_c = line.q.toRotationMatrix();
+  Mat3 R_o_c = line.q.toRotationMatrix();
   constexpr int64_t kImuPeriod_ns = 5'000'000, kCamPeriod_ns = 33'333'333;
   std::map<int64_t, Vec3> points;                      // landmark id -> its plane point in o
   std::map<int64_t, std::pair<Vec2, Vec2>> previous;  // id -> (aligned, true) pixel
@@ -92,17 +107,18 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
     for (; t_imu <= t_cam; t_imu += kImuPeriod_ns) {
       double s0, s1, s2;
       line.s(t_imu * 1e-9, &s0, &s1, &s2);
-      Vec3 gyro = Vec3::Zero();
+      Vec3 gyro = line.omega_c(t_imu * 1e-9);
       if (gyro_noise_density > 0.0) {
         const double sigma = gyro_noise_density / std::sqrt(kImuPeriod_ns * 1e-9);
-        for (int k = 0; k < 3; ++k) gyro[k] = sigma * normal(rng);
+        for (int k = 0; k < 3; ++k) gyro[k] += sigma * normal(rng);
       }
-      filter.add_imu({t_imu, gyro, line.q.conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
+      filter.add_imu({t_imu, gyro, line.qt(t_imu * 1e-9).conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
     }
     double s0, s1, s2;
     line.s(t_cam * 1e-9, &s0, &s1, &s2);
     const Vec3 p_c = line.p(t_cam * 1e-9);
-    const std::vector<uint8_t> img = renderer.render(plane, line.q, p_c);
+    R_o_c = line.qt(t_cam * 1e-9).toRotationMatrix();
+    const std::vector<uint8_t> img = renderer.render(plane, line.qt(t_cam * 1e-9), p_c);
     const FrameReport rep =
         filter.add_image({t_cam, cam.width_px, cam.height_px, cam.width_px, img.data()});
     if (!rep.initialised) continue;
@@ -138,7 +154,7 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
     const State& x = filter.state();
     const Vec3 p_true = x.q_o_v * line.q.conjugate() * (p_c - line.p0);  // o: yaw 0 at the start
     r.end_error_m = (x.p_o_v_m - p_true).norm();
-    const Vec3 v_true = line.q.conjugate() * (s1 * line.d_m);
+    const Vec3 v_true = line.qt(t_cam * 1e-9).conjugate() * (s1 * line.d_m);
     if (v_true.norm() > 0.1) {
       v_est += x.v_v_mps.dot(v_true.normalized());
       v_true_sum += v_true.norm();
@@ -272,6 +288,35 @@ TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRo
   EXPECT_NEAR(sum_rest / 3.0, clean, 0.02);
 }
 
+// Why the rest as a zero rotation does not carry over to the exported flights (daemon/vio/README.md,
+// "The rest before take-off"): the slow side above with a multirotor's pitch toward its
+// acceleration (at most 10 mrad, 3 mrad/s). Pitching forward while translating forward moves the
+// image of a downward camera both ways at once, so the static detection (and the 0.2 px of the
+// rest) calls the slow start still while the vehicle already turns; the zero-rotation prediction
+// misses that turn and the scale drops even with an exact IMU. Not in the default run (~30 s).
+TEST(VioScale, DISABLED_TheRestAsAZeroRotationMissesTheSlowStartsPitch) {
+  // GIVEN the slow side with the pitch, exact IMU, with and without the rest as a zero rotation
+  VioOptions rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  rest.init_inverse_distance_per_m = 1.0 / 1.394;
+  rest.rest_zero_rotation = true;
+  VioOptions rovio = rest;
+  rovio.rest_zero_rotation = false;
+  Line side;
+  side.T_s = 30.0;
+  side.d_m = Vec3(15.0, 0.0, 0.0);
+  side.p0 = Vec3(0.0, 0.0, 1.394);
+  side.tilt_gain = 1.0;
+  // WHEN each flies
+  const double with_rest = fly(rest, side, 32'500'000'000, 0.0, 1, true).velocity_ratio;
+  const double without = fly(rovio, side, 32'500'000'000, 0.0, 1, true).velocity_ratio;
+  // THEN without the rest the exact IMU keeps the scale (measured 2026-12-23: 0.980), with it the
+  // scale is more than 2 % lower (0.944). (With the ZR300's gyro noise, seeds 1-9, by hand:
+  // without 0.934 on average, with 0.939: the rest's gain on the unpitched side, 0.937 -> 0.985,
+  // is gone.)
+  EXPECT_NEAR(without, 1.0, 0.03);
+  EXPECT_LT(with_rest, without - 0.02);
+}
+
 TEST(VioScale, TheAlignedPixelsAreUnbiasedButNotAsPreciseAsClaimed) {
   // GIVEN the flight with the indoor set, WHEN it runs
   const ScaleRun r = fly(indoor_without_zupt());
@@ -357,4 +402,5 @@ TEST(VioScale, IdealBearingUpdate) {
 
 }  // namespace
 }  // namespace kestrel::vio
+
 
