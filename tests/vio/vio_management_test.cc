@@ -169,7 +169,8 @@ TEST(VioStatic, RestBeforeTakeOffMeasuresTheGyroBiasWithEveryReading) {
       for (; s.t_imu <= t; s.t_imu += kImuPeriod_ns) {
         ImuSample m;
         m.t_ns = s.t_imu;
-        m.gyro_radps = s.gyro_bias + kSampleStd * Vec3(s.noise(s.rng), s.noise(s.rng), s.noise(s.rng));
+        m.gyro_radps =
+            s.gyro_bias + kSampleStd * Vec3(s.noise(s.rng), s.noise(s.rng), s.noise(s.rng));
         if (rotating && s.t_imu > 1'000'000'000) m.gyro_radps.z() += 0.05;
         m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG);
         gyro.push_back({m.t_ns, m.gyro_radps});
@@ -212,8 +213,9 @@ TEST(VioStatic, RestBeforeTakeOffMeasuresTheGyroBiasWithEveryReading) {
       const double info = 1.0 / P0[k] + T / q;
       const double expected = (bg0[k] / P0[k] + (T / q) * (sum[k] / n)) / info;
       EXPECT_NEAR(bg[k], expected, 1e-9) << k;
-      EXPECT_NEAR(f.covariance()(StateIndex::kGyroBias + k, StateIndex::kGyroBias + k),
-                  1.0 / info, 1e-12) << k;
+      EXPECT_NEAR(f.covariance()(StateIndex::kGyroBias + k, StateIndex::kGyroBias + k), 1.0 / info,
+                  1e-12)
+          << k;
       // and within 4 sigma of the truth (sigma ~ 0.0015 rad/s: the window's 0.1 s alone ~0.01)
       EXPECT_LT(std::abs(bg[k] - s.gyro_bias[k]), 4.0 * std::sqrt(1.0 / info)) << k;
     }

@@ -112,7 +112,8 @@ ScaleRun fly(const VioOptions& opt, const Line& line = Line{}, int64_t end_ns = 
         const double sigma = gyro_noise_density / std::sqrt(kImuPeriod_ns * 1e-9);
         for (int k = 0; k < 3; ++k) gyro[k] += sigma * normal(rng);
       }
-      filter.add_imu({t_imu, gyro, line.qt(t_imu * 1e-9).conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
+      filter.add_imu(
+          {t_imu, gyro, line.qt(t_imu * 1e-9).conjugate() * (s2 * line.d_m + Vec3(0, 0, kG))});
     }
     double s0, s1, s2;
     line.s(t_cam * 1e-9, &s0, &s1, &s2);
@@ -288,12 +289,13 @@ TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRo
   EXPECT_NEAR(sum_rest / 3.0, clean, 0.02);
 }
 
-// Why the rest as a zero rotation does not carry over to the exported flights (daemon/vio/README.md,
-// "The rest before take-off"): the slow side above with a multirotor's pitch toward its
-// acceleration (at most 10 mrad, 3 mrad/s). Pitching forward while translating forward moves the
-// image of a downward camera both ways at once, so the static detection (and the 0.2 px of the
-// rest) calls the slow start still while the vehicle already turns; the zero-rotation prediction
-// misses that turn and the scale drops even with an exact IMU. Not in the default run (~30 s).
+// Why the rest as a zero rotation does not carry over to the exported flights
+// (daemon/vio/README.md, "The rest before take-off"): the slow side above with a multirotor's pitch
+// toward its acceleration (at most 10 mrad, 3 mrad/s). Pitching forward while translating forward
+// moves the image of a downward camera both ways at once, so the static detection (and the 0.2 px
+// of the rest) calls the slow start still while the vehicle already turns; the zero-rotation
+// prediction misses that turn and the scale drops even with an exact IMU. Not in the default run
+// (~30 s).
 TEST(VioScale, DISABLED_TheRestAsAZeroRotationMissesTheSlowStartsPitch) {
   // GIVEN the slow side with the pitch, exact IMU, with and without the rest as a zero rotation
   VioOptions rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
@@ -402,5 +404,3 @@ TEST(VioScale, IdealBearingUpdate) {
 
 }  // namespace
 }  // namespace kestrel::vio
-
-
