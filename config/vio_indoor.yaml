@@ -111,3 +111,8 @@ initialisation:
   # does not (68 -> 51 % of frames inside); daemon/vio/README.md, "The rest before take-off".
   rest_zero_rotation: false            # the rest before take-off as a zero rotation [-]
   rest_pixel_motion_threshold_px: 0.2  # a rest while the image holds still to this [px]
+  # CHANGED (ROVIO: initial_covariance.attitude_rad2, 0.1 rad^2 uncorrelated): the initial tilt's
+  # covariance is the gravity measurement's, [u]x (P_ba + Q_n) [u]x^T / g^2, correlated with the
+  # accelerometer bias (vio_options.h). Gentle Monte-Carlo NEES 68.4 -> 73.5 % of frames inside
+  # (above 14.8 -> 8.9 %), hover_60s RMS 2.9 -> 2.3 mm; daemon/vio/README.md, session 7, helper Y.
+  tilt_from_gravity: true              # initial tilt covariance from the gravity measurement [-]

@@ -8,6 +8,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "common/camera/camera_model.h"
+#include "common/math/so3.h"
 #include "daemon/vio/photometric.h"
 
 namespace kestrel::vio {
@@ -101,13 +102,25 @@ bool VioFilter::initialise(int64_t t_ns) {
   // With ROVIO's 0.1 rad^2 on all three axes the yaw, which no measurement sees, took most of every
   // tilt correction's leakage (the gains scale with its variance): the 180 m square's yaw error
   // swung 6 deg in the first 30 s (daemon/vio/README.md, "Yaw").
-  {
+  P_.block<3, 3>(I::kAccBias, I::kAccBias) = options_.init_accel_bias_var_m2ps4.asDiagonal();
+  if (options_.tilt_from_gravity) {
+    // options.tilt_from_gravity: the tilt is the gravity measurement's. The truth satisfies
+    // R_true^T e_z = (a - ba - n) / g and R_true = R_o_v Exp(dtheta), so to first order
+    // u x dtheta = -((dba + n) / g) orthogonal to u, i.e. dtheta = [u]x (dba + n) / g (no yaw
+    // component: [u]x maps onto the plane orthogonal to u = g_v). Cov n = accel_m2ps3 / span.
+    const Vec3 u = acc.normalized();
+    const Mat3 J = math::hat(u) / acc.norm();
+    const Mat3 P_ba = options_.init_accel_bias_var_m2ps4.asDiagonal();
+    const Mat3 Q_n = (options_.process_noise.accel_m2ps3 / std::max(span_s, 1e-3)).asDiagonal();
+    P_.block<3, 3>(I::kAtt, I::kAtt) = J * (P_ba + Q_n) * J.transpose();
+    P_.block<3, 3>(I::kAtt, I::kAccBias) = J * P_ba;
+    P_.block<3, 3>(I::kAccBias, I::kAtt) = P_ba * J.transpose();
+  } else {
     const Vec3 g_v = x_.q_o_v.conjugate() * Vec3::UnitZ();
     const Mat3 tilt = Mat3::Identity() - g_v * g_v.transpose();
     P_.block<3, 3>(I::kAtt, I::kAtt) =
         tilt * options_.init_attitude_var_rad2.asDiagonal() * tilt;
   }
-  P_.block<3, 3>(I::kAccBias, I::kAccBias) = options_.init_accel_bias_var_m2ps4.asDiagonal();
   P_.block<3, 3>(I::kGyroBias, I::kGyroBias) = options_.init_gyro_bias_var_rad2ps2.asDiagonal();
   if (!x_.bg_v_radps.isZero()) {
     // The resting mean carries the gyroscope's white noise, variance q / span (q its density):

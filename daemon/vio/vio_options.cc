@@ -227,6 +227,7 @@ VioOptions VioOptions::load(config::Reader r) {
     o.rest_zero_rotation = i.optional<bool>("rest_zero_rotation", o.rest_zero_rotation);
     o.rest_pixel_motion_threshold_px = i.optional<double>(
         "rest_pixel_motion_threshold_px", o.rest_pixel_motion_threshold_px, positive);
+    o.tilt_from_gravity = i.optional<bool>("tilt_from_gravity", o.tilt_from_gravity);
   }
   try {
     o.validate();
@@ -316,6 +317,7 @@ void VioOptions::save(config::Writer w) const {
   i.set("static_window_s", init_static_window_s);
   i.set("rest_zero_rotation", rest_zero_rotation);
   i.set("rest_pixel_motion_threshold_px", rest_pixel_motion_threshold_px);
+  i.set("tilt_from_gravity", tilt_from_gravity);
 }
 
 VioOptions parse_vio_options(const std::string& yaml_text, const std::string& source_name) {

@@ -167,6 +167,15 @@ struct VioOptions {
   // (at least min_feature_count_for_static) moved more than this since the static run began [px]
   // (stricter than pixel_motion_threshold_px: a slow start turns before it is seen to move).
   double rest_pixel_motion_threshold_px = 0.2;
+  // Not in ROVIO: the initial tilt's covariance from the gravity measurement it is taken from
+  // instead of initial_covariance.attitude_rad2. At rest the accelerometer mean is
+  // a = R_o_v^T g e_z + ba + n (n the mean's white noise, variance accel_m2ps3 / window), so
+  // the tilt error is dtheta = [u]x (dba + n) / g (u = a / |a|, vio_filter.h): its covariance
+  // [u]x (P_ba + Q_n) [u]x^T / g^2 and its correlation with the bias [u]x P_ba / g. With the
+  // options' uncorrelated 0.1 rad^2 the tilt and the horizontal bias, which no rest separates,
+  // start as independent (the first seconds pessimistic); with a small uncorrelated variance
+  // their sum would be overconfident.
+  bool tilt_from_gravity = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;

@@ -148,6 +148,18 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   // camera pose to the simulated ground z = 0), the accelerometer bias, static / ZUPT / refreshed.
   const char* trace_env = std::getenv("KESTREL_VIO_SIM_TRACE");
   std::FILE* trace = trace_env != nullptr ? std::fopen(trace_env, "w") : nullptr;
+  // Per-frame NEES decomposition ($KESTREL_VIO_SIM_NEES_TRACE=PREFIX, off by default; one file
+  // PREFIX_<folder name>.txt per flight; columns in scripts/vio-nees-decompose): the true speed and
+  // velocity in w, the velocity error in w projected on along-track (the true horizontal velocity's
+  // direction, x of w while slower than 0.05 m/s), across-track and vertical with the filter's sigma
+  // of each, the tilt error about the same two horizontal axes with its sigmas, the 5-dof NEES and
+  // those of the velocity (3 dof) and tilt (2 dof) blocks, the accelerometer and gyro biases'
+  // errors and sigmas (v), static / ZUPT.
+  std::FILE* nees_trace = nullptr;
+  if (const char* nt = std::getenv("KESTREL_VIO_SIM_NEES_TRACE"); nt != nullptr) {
+    const std::string name = std::filesystem::path(dir).filename().string();
+    nees_trace = std::fopen((std::string(nt) + "_" + name + ".txt").c_str(), "w");
+  }
   // Diagnostic ($KESTREL_VIO_SIM_GYRO_NOISE="DENSITY SEED [AXES T0 T1]", off by default): white
   // noise of DENSITY rad/s/sqrt(Hz) added to the gyroscope rows (std DENSITY sqrt(rate), the
   // export's IMU rate), on the axes of v in the bit mask AXES (1 x, 2 y, 4 z; default 7) and for
@@ -264,6 +276,52 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
           rep.outliers, rep.lost, rep.added, rep.removed, rep.mean_gate_nis,
           s.p_w_v_est.x() - p_w_v.x(), s.p_w_v_est.y() - p_w_v.y(), s.p_w_v_est.z() - p_w_v.z());
     }
+    if (nees_trace != nullptr) {
+      const Eigen::Matrix3d R_w_v = q_w_v.toRotationMatrix();
+      Eigen::Vector3d along(v_w_v.x(), v_w_v.y(), 0.0);
+      if (along.norm() < 0.05) along = Eigen::Vector3d::UnitX();
+      along.normalize();
+      const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(along);
+      Eigen::Matrix3d U;
+      U << along, across, Eigen::Vector3d::UnitZ();  // columns: the axes in w
+      // Velocity error and covariance in w (the gauge's yaw is the truth's to first order).
+      const Eigen::Vector3d e_w = R_w_v * e_v;
+      const Eigen::Matrix3d P_w = R_w_v * T.topLeftCorner<3, 3>() * R_w_v.transpose();
+      const Eigen::Vector3d e_u = U.transpose() * e_w;
+      const Eigen::Matrix3d P_u = U.transpose() * P_w * U;
+      // Tilt error about along / across (w), covariance B P_tt B^T taken to w.
+      const Eigen::Matrix3d P_tt_w = R_w_v * B * T.bottomRightCorner<2, 2>() * B.transpose() *
+                                     R_w_v.transpose();
+      const Eigen::Vector3d t_w = R_w_v * (B * (B.transpose() * dtheta));
+      const Eigen::Vector3d ev_nees = e_v;
+      const double nees_v = ev_nees.dot(T.topLeftCorner<3, 3>().ldlt().solve(ev_nees));
+      const Eigen::Vector2d e_t = B.transpose() * dtheta;
+      const double nees_t = e_t.dot(T.bottomRightCorner<2, 2>().ldlt().solve(e_t));
+      const auto row = std::lower_bound(
+          truth.rows.begin(), truth.rows.end(), view.t_ns,
+          [](const dataset::AslGroundTruth& g, int64_t t) { return g.t_ns < t; });
+      const dataset::AslGroundTruth& g = row != truth.rows.end() ? *row : truth.rows.back();
+      const Eigen::Vector3d eba = x.ba_v_mps2 - g.accel_bias_mps2;
+      const Eigen::Vector3d ebg = x.bg_v_radps - g.gyro_bias_radps;
+      std::fprintf(nees_trace, "%.4f %.5f %.5f %.5f %.5f", 1e-9 * static_cast<double>(view.t_ns - t0_ns),
+                   v_w_v.norm(), v_w_v.x(), v_w_v.y(), v_w_v.z());
+      for (int k = 0; k < 3; ++k) std::fprintf(nees_trace, " %.6f %.6f", e_u[k], std::sqrt(P_u(k, k)));
+      for (int k = 0; k < 2; ++k) {
+        const Eigen::Vector3d a = U.col(k);
+        std::fprintf(nees_trace, " %.7f %.7f", a.dot(t_w), std::sqrt(a.dot(P_tt_w * a)));
+      }
+      std::fprintf(nees_trace, " %.4f %.4f %.4f", s.nees, nees_v, nees_t);
+      for (int k = 0; k < 3; ++k) {
+        std::fprintf(nees_trace, " %.6f %.6f", eba[k],
+                     std::sqrt(P(I::kAccBias + k, I::kAccBias + k)));
+      }
+      for (int k = 0; k < 3; ++k) {
+        std::fprintf(nees_trace, " %.7f %.7f", ebg[k],
+                     std::sqrt(P(I::kGyroBias + k, I::kGyroBias + k)));
+      }
+      std::fprintf(nees_trace, " %d %d %d\n", rep.is_static ? 1 : 0, rep.zero_velocity_update ? 1 : 0,
+                   rep.tracked);
+    }
     if (trace != nullptr) {
       const Eigen::Matrix3d R_w_v = q_w_v.toRotationMatrix();
       const Eigen::Matrix3d R_w_c = R_w_v * options.q_v_c.toRotationMatrix();
@@ -311,6 +369,7 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
     res.samples.push_back(s);
   }
   if (trace != nullptr) std::fclose(trace);
+  if (nees_trace != nullptr) std::fclose(nees_trace);
   if (res.frames > 0) {
     res.position_rms_m = std::sqrt(sq_sum / res.frames);
     res.final_error_m = (res.samples.back().p_w_v_est - res.samples.back().p_w_v_true).norm();

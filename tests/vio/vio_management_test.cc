@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "common/math/so3.h"
@@ -76,6 +77,66 @@ TEST(VioInit, GravityAlignedFromTheAccelerometerAndGyroBiasFromTheGyro) {
   EXPECT_NEAR(t1.dot(P_att * t1), f.options().init_attitude_var_rad2.x(), 1e-9);
   // Features detected on the first frame.
   EXPECT_EQ(rep.active_features, f.options().max_features);
+}
+
+// GIVEN a still, tilted IMU whose accelerometer has a turn-on bias (noise-free readings) and
+//       options.tilt_from_gravity
+// WHEN the filter initialises from the accelerometer mean
+// THEN the initial tilt error is the bias seen through gravity, dtheta = [u]x dba / g, and the
+//      covariance says so: the regression of the attitude on the bias, P_att,ba P_ba^-1, maps the
+//      true bias onto the true tilt error (the sign and the scale of the correlation), the tilt
+//      covariance is [u]x (P_ba + Q_n) [u]x^T / g^2 with no yaw component, and with a bias of zero
+//      the tilt error is zero
+TEST(VioInit, TiltFromGravityIsCorrelatedWithTheAccelerometerBias) {
+  for (const Vec3& ba_true : {Vec3(0.06, -0.04, 0.02), Vec3(-0.03, 0.05, -0.01)}) {
+    StillScene s;
+    VioOptions o;
+    o.tilt_from_gravity = true;
+    o.init_accel_bias_var_m2ps4 = Vec3(9e-4, 4e-4, 1e-4);
+    VioFilter f(o, s.cam);
+    f.set_extrinsics(Quat::Identity(), Vec3::Zero());
+    int64_t t_last = 0;
+    for (int64_t t = 0; t <= 300'000'000; t += kImuPeriod_ns) {
+      ImuSample m;
+      m.t_ns = t;
+      m.gyro_radps = s.gyro_bias;
+      m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true;
+      f.add_imu(m);
+      t_last = t;
+    }
+    const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+    const ImageView view{t_last, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()};
+    ASSERT_TRUE(f.add_image(view).initialised);
+    using I = StateIndex;
+    const Eigen::MatrixXd& P = f.covariance();
+    const Eigen::Matrix3d P_ba = P.block<3, 3>(I::kAccBias, I::kAccBias);
+    const Eigen::Matrix3d P_tb = P.block<3, 3>(I::kAtt, I::kAccBias);
+    // The true gravity direction in v against its prediction from the true bias error (the
+    // estimate starts at zero, so dba = ba_true) through the correlation: R_true^T e_z = u + u x
+    // dtheta (yaw-free: o's yaw is FromTwoVectors' gauge).
+    const Vec3 u = f.state().q_o_v.conjugate() * Vec3::UnitZ();
+    const Vec3 g_true = s.q_o_v.conjugate() * Vec3::UnitZ();
+    const Vec3 dtheta = P_tb * P_ba.inverse() * ba_true;
+    EXPECT_GT((g_true - u).norm(), 3e-3);  // the bias tilts the estimate by ~ |ba| / g
+    // Second order: |dba / g|^2 ~ 5e-5 rad against a 5e-3 rad error.
+    EXPECT_LT((g_true - (u + u.cross(dtheta))).norm(), 1e-4)
+        << (g_true - u).transpose() << " vs " << u.cross(dtheta).transpose();
+    // |a| = |R^T g e_z + ba|, the measured specific force the filter divides by.
+    const double a_norm = (s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true).norm();
+    const Eigen::Matrix3d J = math::hat(u) / a_norm;
+    const Eigen::Matrix3d P_att = P.block<3, 3>(I::kAtt, I::kAtt);
+    EXPECT_LT((P_att * u).norm(), 1e-15);  // no yaw
+    // The mean's white noise: 21 samples in the 0.1 s window, span 21 periods = 0.105 s.
+    const Eigen::Matrix3d Q_n = (o.process_noise.accel_m2ps3 / 0.105).asDiagonal();
+    EXPECT_LT((P_att - J * (P_ba + Q_n) * J.transpose()).norm(), 1e-12);
+    EXPECT_LT((P_tb - J * P_ba).norm(), 1e-12);
+    // The joint covariance of (tilt, bias) stays positive semi-definite (rank 5 of 6: yaw).
+    Eigen::Matrix<double, 6, 6> Pj;
+    Pj << P_att, P_tb, P_tb.transpose(), P_ba;
+    using Solver = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>;
+    const Eigen::Matrix<double, 6, 1> eig = Solver(Pj).eigenvalues();
+    EXPECT_GT(eig(1), 0.0);
+  }
 }
 
 // GIVEN a still camera 1.2 m over the plane and the start depth set to 1.2 m (the vehicle's
