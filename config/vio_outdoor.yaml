@@ -113,5 +113,6 @@ initialisation:
   rest_zero_rotation: false            # the rest before take-off as a zero rotation [-]
   rest_pixel_motion_threshold_px: 0.2  # a rest while the image holds still to this [px]
   # Off here (session 7, helper Y): on the exported square it made the end drift 0.66 -> 1.01 %
-  # and the NEES mean 9.2 -> 13.6 (not explained yet); daemon/vio/README.md.
+  # and the NEES mean 9.2 -> 13.6 (the runs part after 60 s, in the along-track speed only);
+  # daemon/vio/README.md, "The gentle NEES decomposed".
   tilt_from_gravity: false             # initial tilt covariance from the gravity measurement [-]

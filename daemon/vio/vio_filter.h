@@ -24,9 +24,10 @@
 // gives gravity's direction (roll and pitch; yaw 0), the mean gyro reading the gyroscope bias when
 // the IMU is still. The tilt's covariance: the options' attitude variance on the tilt plane, or
 // with options.tilt_from_gravity (off by default) the gravity measurement's, correlated with the
-// accelerometer bias: dtheta = [u]x (dba + n) / g (vio_options.h). options.rest_zero_rotation (off by default): until the first frame that is not
-// static, intervals of a still image are predicted as a zero rotation and their mean gyro reading
-// updates the bias (VioFilter::predict_to; daemon/vio/README.md, "The rest before take-off").
+// accelerometer bias: dtheta = [u]x (dba + n) / g (vio_options.h).
+// options.rest_zero_rotation (off by default): until the first frame that is not static,
+// intervals of a still image are predicted as a zero rotation and their mean gyro reading updates
+// the bias (VioFilter::predict_to; daemon/vio/README.md, "The rest before take-off").
 #pragma once
 
 #include <cstdint>

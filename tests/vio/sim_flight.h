@@ -151,10 +151,10 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   // Per-frame NEES decomposition ($KESTREL_VIO_SIM_NEES_TRACE=PREFIX, off by default; one file
   // PREFIX_<folder name>.txt per flight; columns in scripts/vio-nees-decompose): the true speed and
   // velocity in w, the velocity error in w projected on along-track (the true horizontal velocity's
-  // direction, x of w while slower than 0.05 m/s), across-track and vertical with the filter's sigma
-  // of each, the tilt error about the same two horizontal axes with its sigmas, the 5-dof NEES and
-  // those of the velocity (3 dof) and tilt (2 dof) blocks, the accelerometer and gyro biases'
-  // errors and sigmas (v), static / ZUPT.
+  // direction, x of w while slower than 0.05 m/s), across-track and vertical with the filter's
+  // sigma of each, the tilt error about the same two horizontal axes with its sigmas, the 5-dof
+  // NEES and those of the velocity (3 dof) and tilt (2 dof) blocks, the accelerometer and gyro
+  // biases' errors and sigmas (v), static / ZUPT / tracked.
   std::FILE* nees_trace = nullptr;
   if (const char* nt = std::getenv("KESTREL_VIO_SIM_NEES_TRACE"); nt != nullptr) {
     const std::string name = std::filesystem::path(dir).filename().string();
@@ -293,8 +293,7 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
       const Eigen::Matrix3d P_tt_w = R_w_v * B * T.bottomRightCorner<2, 2>() * B.transpose() *
                                      R_w_v.transpose();
       const Eigen::Vector3d t_w = R_w_v * (B * (B.transpose() * dtheta));
-      const Eigen::Vector3d ev_nees = e_v;
-      const double nees_v = ev_nees.dot(T.topLeftCorner<3, 3>().ldlt().solve(ev_nees));
+      const double nees_v = e_v.dot(T.topLeftCorner<3, 3>().ldlt().solve(e_v));
       const Eigen::Vector2d e_t = B.transpose() * dtheta;
       const double nees_t = e_t.dot(T.bottomRightCorner<2, 2>().ldlt().solve(e_t));
       const auto row = std::lower_bound(
@@ -303,9 +302,12 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
       const dataset::AslGroundTruth& g = row != truth.rows.end() ? *row : truth.rows.back();
       const Eigen::Vector3d eba = x.ba_v_mps2 - g.accel_bias_mps2;
       const Eigen::Vector3d ebg = x.bg_v_radps - g.gyro_bias_radps;
-      std::fprintf(nees_trace, "%.4f %.5f %.5f %.5f %.5f", 1e-9 * static_cast<double>(view.t_ns - t0_ns),
-                   v_w_v.norm(), v_w_v.x(), v_w_v.y(), v_w_v.z());
-      for (int k = 0; k < 3; ++k) std::fprintf(nees_trace, " %.6f %.6f", e_u[k], std::sqrt(P_u(k, k)));
+      std::fprintf(nees_trace, "%.4f %.5f %.5f %.5f %.5f",
+                   1e-9 * static_cast<double>(view.t_ns - t0_ns), v_w_v.norm(), v_w_v.x(),
+                   v_w_v.y(), v_w_v.z());
+      for (int k = 0; k < 3; ++k) {
+        std::fprintf(nees_trace, " %.6f %.6f", e_u[k], std::sqrt(P_u(k, k)));
+      }
       for (int k = 0; k < 2; ++k) {
         const Eigen::Vector3d a = U.col(k);
         std::fprintf(nees_trace, " %.7f %.7f", a.dot(t_w), std::sqrt(a.dot(P_tt_w * a)));
@@ -319,8 +321,8 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
         std::fprintf(nees_trace, " %.7f %.7f", ebg[k],
                      std::sqrt(P(I::kGyroBias + k, I::kGyroBias + k)));
       }
-      std::fprintf(nees_trace, " %d %d %d\n", rep.is_static ? 1 : 0, rep.zero_velocity_update ? 1 : 0,
-                   rep.tracked);
+      std::fprintf(nees_trace, " %d %d %d\n", rep.is_static ? 1 : 0,
+                   rep.zero_velocity_update ? 1 : 0, rep.tracked);
     }
     if (trace != nullptr) {
       const Eigen::Matrix3d R_w_v = q_w_v.toRotationMatrix();
