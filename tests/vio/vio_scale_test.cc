@@ -251,6 +251,26 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
   EXPECT_NEAR(sum / 4.0, 1.0, 0.03);
 }
 
+// The slow side of the two experiments below: the outdoor set with the true first depth, with the
+// rest before take-off as a zero rotation (rest) and without (rovio), and the 15 m side in 30 s at
+// the camera's 1.394 m.
+struct SlowSide {
+  VioOptions rest, rovio;
+  Line side;
+};
+SlowSide slow_side() {
+  SlowSide s;
+  s.rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  s.rest.init_inverse_distance_per_m = 1.0 / 1.394;
+  s.rest.rest_zero_rotation = true;
+  s.rovio = s.rest;
+  s.rovio.rest_zero_rotation = false;
+  s.side.T_s = 30.0;
+  s.side.d_m = Vec3(15.0, 0.0, 0.0);
+  s.side.p0 = Vec3(0.0, 0.0, 1.394);
+  return s;
+}
+
 // The loss of the simulated square without the simulator (daemon/vio/README.md, "Gyroscope noise
 // and the scale", "The rest before take-off"): the square's first side as a synthetic flight,
 // 15 m in 30 s with the minimum-jerk profile (peak 0.94 m/s, at most 0.1 m/s^2, like the exported
@@ -264,15 +284,10 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
 TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRotation) {
   // GIVEN the outdoor set with the true first depth and the slow 15 m side, with and without the
   // rest as a zero rotation
-  VioOptions rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
-  rest.init_inverse_distance_per_m = 1.0 / 1.394;
-  rest.rest_zero_rotation = true;
-  VioOptions rovio = rest;
-  rovio.rest_zero_rotation = false;
-  Line side;
-  side.T_s = 30.0;
-  side.d_m = Vec3(15.0, 0.0, 0.0);
-  side.p0 = Vec3(0.0, 0.0, 1.394);
+  const SlowSide slow = slow_side();
+  const VioOptions& rest = slow.rest;
+  const VioOptions& rovio = slow.rovio;
+  Line side = slow.side;
   constexpr int64_t kEnd_ns = 32'500'000'000;
   // WHEN each flies with 3 seeds of the ZR300's gyro white noise, the rest also with an exact IMU
   const double clean = fly(rest, side, kEnd_ns, 0.0, 1, /*periodic_plane=*/true).velocity_ratio;
@@ -298,15 +313,10 @@ TEST(VioScale, DISABLED_GyroNoiseLowersTheScaleOnASlowSideUnlessTheRestIsAZeroRo
 // (~30 s).
 TEST(VioScale, DISABLED_TheRestAsAZeroRotationMissesTheSlowStartsPitch) {
   // GIVEN the slow side with the pitch, exact IMU, with and without the rest as a zero rotation
-  VioOptions rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
-  rest.init_inverse_distance_per_m = 1.0 / 1.394;
-  rest.rest_zero_rotation = true;
-  VioOptions rovio = rest;
-  rovio.rest_zero_rotation = false;
-  Line side;
-  side.T_s = 30.0;
-  side.d_m = Vec3(15.0, 0.0, 0.0);
-  side.p0 = Vec3(0.0, 0.0, 1.394);
+  const SlowSide slow = slow_side();
+  const VioOptions& rest = slow.rest;
+  const VioOptions& rovio = slow.rovio;
+  Line side = slow.side;
   side.tilt_gain = 1.0;
   // WHEN each flies
   const double with_rest = fly(rest, side, 32'500'000'000, 0.0, 1, true).velocity_ratio;
