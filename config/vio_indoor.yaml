@@ -34,7 +34,12 @@ initial_covariance:          # diagonal, at initialisation
   extrinsic_attitude_rad2: 0.01                # [rad^2] (only when extrinsics.estimate)
 process_noise:               # continuous-time densities (variance per second)
   position_m2ps: [1.0e-4, 1.0e-4, 1.0e-4]      # [m^2/s], on p_o_v
-  accel_m2ps3: [4.0e-5, 4.0e-5, 4.0e-5]        # [m^2/s^3], accelerometer white noise
+  # CHANGED (4e-5, ROVIO's): 4.3 times the ZR300's density 0.001865^2 = 3.5e-6 (realsense.yaml),
+  # a measured trade (daemon/vio/README.md, "The measured alignment error"): the gentle flights'
+  # Monte-Carlo NEES wants <= 1.5e-5 (the zero-velocity rest's velocity sigma: 4e-5 80 % of
+  # frames inside, 1.5e-5 87 %, 3.5e-6 92 %), the fan hover's pitch >= 1.5e-5 (campaign seed 1:
+  # estimation pitch RMS 0.26 deg, 0.35 at 8e-6, 0.39 at 3.5e-6; paper 0.291), cause not found.
+  accel_m2ps3: [1.5e-5, 1.5e-5, 1.5e-5]        # [m^2/s^3], accelerometer white noise
   # CHANGED (7.6e-8): the ZR300 gyro's noise density 0.0018685 rad/s/sqrt(Hz) squared (Kalibr,
   # realsense.yaml); ROVIO's value is 46 times smaller and made the filter overconfident in tilt.
   gyro_rad2ps: [3.5e-6, 3.5e-6, 3.5e-6]        # [rad^2/s]
@@ -46,15 +51,21 @@ process_noise:               # continuous-time densities (variance per second)
   extrinsic_position_m2ps: 1.0e-8              # [m^2/s] (only when estimated)
   extrinsic_attitude_rad2ps: 1.0e-8            # [rad^2/s] (only when estimated)
   inverse_distance_per_m2ps: 1.0e-4            # [1/(m^2 s)] on each landmark's inverse distance
-  bearing_rad2ps: 1.0e-5                       # [rad^2/s] on each landmark's bearing
+  # CHANGED (1e-5): the drift of a tracked point against the scene, measured on the simulated
+  # flights (KESTREL_VIO_SIM_PIXEL_STATS): the aligned pixel's error against the truth grows from
+  # 0.18 px per axis (young) to 0.46 px after 2-4 s (square_180m), 0.06 px^2/s = 8e-7 rad^2/s at
+  # f = 277 px. ROVIO's 1e-5 (0.9 px/sqrt(s)) let the landmarks drift three times faster.
+  bearing_rad2ps: 1.0e-6                       # [rad^2/s] on each landmark's bearing
 image_update:
   start_level: 2                 # coarsest pyramid level used in the update [-]
   end_level: 1                   # finest pyramid level used in the update [-]
   intensity_noise_var: 400.0     # photometric noise [intensity^2] (8-bit intensities)
   # CHANGED (ROVIO: none): the patch alignment's error in level-0 pixels (std) beside the
-  # photometric information (which claims ~0.1 px; the unwarped patches err 0.2-0.6 px, correlated
-  # over time): without it the scale is underestimated (tests/vio/vio_scale_test.cc, daemon/vio/README "Scale").
-  alignment_noise_px: 1.0        # [px] (0.5: the 180 m square drifted 2.0 % instead of 1.6 %)
+  # photometric information (which claims ~0.1 px): on the simulated flights the aligned pixel
+  # changes by 0.2 px per frame and axis while moving (0.05 px still) and errs 0.2-0.5 px against
+  # the truth (KESTREL_VIO_SIM_PIXEL_STATS). Without it the scale was underestimated
+  # (tests/vio/vio_scale_test.cc). 1.0 until session 8 (with bearing_rad2ps 1e-5).
+  alignment_noise_px: 0.5        # [px]
   mahalanobis_threshold: 9.21    # per-feature gate, chi^2 2 dof (99 %) [-]
   max_iterations: 20             # of the iterated update [-]
   termination_norm: 1.0e-4       # |dx| change that stops the iterations [state units]

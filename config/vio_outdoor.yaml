@@ -35,7 +35,8 @@ initial_covariance:          # diagonal, at initialisation
   extrinsic_attitude_rad2: 0.01                # [rad^2] (only when extrinsics.estimate)
 process_noise:               # continuous-time densities (variance per second)
   position_m2ps: [1.0e-4, 1.0e-4, 1.0e-4]      # [m^2/s], on p_o_v
-  accel_m2ps3: [4.0e-5, 4.0e-5, 4.0e-5]        # [m^2/s^3], accelerometer white noise
+  # CHANGED (4e-5): the ZR300's density, as indoors (config/vio_indoor.yaml).
+  accel_m2ps3: [1.5e-5, 1.5e-5, 1.5e-5]        # [m^2/s^3], accelerometer white noise
   # CHANGED (7.6e-8): the ZR300 gyro's noise density 0.0018685 rad/s/sqrt(Hz) squared (Kalibr,
   # realsense.yaml); ROVIO's value is 46 times smaller and made the filter overconfident in tilt.
   gyro_rad2ps: [3.5e-6, 3.5e-6, 3.5e-6]        # [rad^2/s]
@@ -47,13 +48,14 @@ process_noise:               # continuous-time densities (variance per second)
   extrinsic_position_m2ps: 1.0e-8              # [m^2/s] (only when estimated)
   extrinsic_attitude_rad2ps: 1.0e-8            # [rad^2/s] (only when estimated)
   inverse_distance_per_m2ps: 1.0e-4            # [1/(m^2 s)] on each landmark's inverse distance
-  bearing_rad2ps: 1.0e-5                       # [rad^2/s] on each landmark's bearing
+  # CHANGED (1e-5): the measured drift of a tracked point, as indoors.
+  bearing_rad2ps: 1.0e-6                       # [rad^2/s] on each landmark's bearing
 image_update:
   start_level: 2                 # coarsest pyramid level used in the update [-]
   end_level: 1                   # finest pyramid level used in the update [-]
   intensity_noise_var: 400.0     # photometric noise [intensity^2] (8-bit intensities)
   # CHANGED (ROVIO: none): as indoors (config/vio_indoor.yaml).
-  alignment_noise_px: 1.0        # [px]
+  alignment_noise_px: 0.5        # [px]
   mahalanobis_threshold: 9.21    # per-feature gate, chi^2 2 dof (99 %) [-]
   max_iterations: 20             # of the iterated update [-]
   termination_norm: 1.0e-4       # |dx| change that stops the iterations [state units]

@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <cstdint>
 #include <cstdio>
@@ -177,6 +178,28 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
       gyro_rng.seed(seed);
     }
   }
+  // Diagnostic ($KESTREL_VIO_SIM_PIXEL_STATS set, off by default): the aligned pixels against the
+  // truth. A landmark's scene point is where the TRUE camera's ray through its first aligned pixel
+  // meets the floor (z = 0 in w); later, its true pixel is that point projected by the true
+  // camera. Printed per track age (frames since detection; re-extractions keep the landmark): the
+  // RMS error per axis and the RMS frame-to-frame change of the error, the white part.
+  const bool pixel_stats = std::getenv("KESTREL_VIO_SIM_PIXEL_STATS") != nullptr;
+  constexpr int kAgeBins = 8;
+  const int age_edges[kAgeBins + 1] = {1, 2, 4, 8, 16, 32, 64, 128, 1 << 30};
+  constexpr int kFlowBins = 5;  // by the true flow since the previous frame [px]
+  const double flow_edges[kFlowBins + 1] = {0.0, 0.25, 1.0, 2.0, 4.0, 1e9};
+  double flow_dsq[kFlowBins] = {}, flow_sq[kFlowBins] = {}, flow_along[kFlowBins] = {};
+  int flow_n[kFlowBins] = {};
+  double lag_ef = 0.0, lag_ff = 0.0;  // least-squares lag: sum e.flow / sum flow.flow [frames]
+  double pix_sq[kAgeBins] = {}, pix_dsq[kAgeBins] = {};
+  int pix_n[kAgeBins] = {}, pix_dn[kAgeBins] = {};
+  struct PixelTrack {
+    Eigen::Vector3d X_w;
+    Eigen::Vector2d e_prev;
+    int age_prev;
+    Eigen::Vector2d uv_true_prev;
+  };
+  std::map<int64_t, PixelTrack> pixel_tracks;
   bool aligned = false;
   Eigen::Matrix3d R_w_o = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_w_o = Eigen::Vector3d::Zero();
@@ -211,6 +234,50 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
     Eigen::Vector3d p_w_v, v_w_v;
     Eigen::Quaterniond q_w_v;
     if (!truth.at(view.t_ns, &p_w_v, &q_w_v, &v_w_v)) continue;
+    if (pixel_stats) {
+      const Eigen::Matrix3d R_w_c = q_w_v.toRotationMatrix() * T_v_c.rotation().toRotationMatrix();
+      const Eigen::Vector3d p_w_c = p_w_v + q_w_v * T_v_c.translation();
+      for (const LandmarkOutput& l : filter.landmarks()) {
+        if (l.age_frames == 0) {
+          Eigen::Vector3d b;
+          if (!camera::unproject(cam.intrinsics, l.uv_px, &b)) continue;
+          const Eigen::Vector3d d = R_w_c * b;
+          if (!(d.z() < -1e-3)) continue;
+          pixel_tracks[l.id] = {p_w_c + (-p_w_c.z() / d.z()) * d, Eigen::Vector2d::Zero(), 0,
+                                l.uv_px};
+          continue;
+        }
+        const auto it = pixel_tracks.find(l.id);
+        Eigen::Vector2d uv_true;
+        if (it == pixel_tracks.end() || !l.tracked ||
+            !camera::project(cam.intrinsics, R_w_c.transpose() * (it->second.X_w - p_w_c),
+                             &uv_true)) {
+          continue;
+        }
+        const Eigen::Vector2d e = l.uv_px - uv_true;
+        int bin = 0;
+        while (bin + 1 < kAgeBins && l.age_frames >= age_edges[bin + 1]) ++bin;
+        pix_sq[bin] += e.squaredNorm();
+        ++pix_n[bin];
+        if (it->second.age_prev == l.age_frames - 1) {
+          pix_dsq[bin] += (e - it->second.e_prev).squaredNorm();
+          ++pix_dn[bin];
+          const Eigen::Vector2d flow = uv_true - it->second.uv_true_prev;
+          int fb = 0;
+          while (fb + 1 < kFlowBins && flow.norm() >= flow_edges[fb + 1]) ++fb;
+          flow_dsq[fb] += (e - it->second.e_prev).squaredNorm();
+          flow_sq[fb] += e.squaredNorm();
+          // the error along the flow, relative to the flow: a time offset shows as a constant
+          if (flow.norm() > 1e-6) flow_along[fb] += e.dot(flow.normalized()) / flow.norm();
+          lag_ef += e.dot(flow);
+          lag_ff += flow.squaredNorm();
+          ++flow_n[fb];
+        }
+        it->second.uv_true_prev = uv_true;
+        it->second.e_prev = e;
+        it->second.age_prev = l.age_frames;
+      }
+    }
     const State& x = filter.state();
     const Eigen::Matrix3d R_o_v = x.q_o_v.toRotationMatrix();
     if (!aligned) {
@@ -372,6 +439,27 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
   }
   if (trace != nullptr) std::fclose(trace);
   if (nees_trace != nullptr) std::fclose(nees_trace);
+  if (pixel_stats) {
+    std::printf("%s: aligned pixel - true pixel by track age [frames]: RMS per axis, RMS change per "
+                "frame per axis [px], samples\n", dir.c_str());
+    for (int b = 0; b < kAgeBins; ++b) {
+      if (pix_n[b] == 0) continue;
+      std::printf("  age %4d..%-6d %.3f %.3f %d\n", age_edges[b], age_edges[b + 1] - 1,
+                  std::sqrt(pix_sq[b] / (2.0 * pix_n[b])),
+                  pix_dn[b] > 0 ? std::sqrt(pix_dsq[b] / (2.0 * pix_dn[b])) : 0.0, pix_n[b]);
+    }
+    std::printf("  least-squares lag of the aligned pixels behind the truth: %.4f frames\n",
+                lag_ff > 0.0 ? -lag_ef / lag_ff : 0.0);
+    std::printf("  by true flow per frame [px]: RMS error, RMS change per frame per axis [px], "
+                "mean along-flow error / flow [frames], samples\n");
+    for (int b = 0; b < kFlowBins; ++b) {
+      if (flow_n[b] == 0) continue;
+      std::printf("  flow %5.2f..%-5.2f %.3f %.3f %+.4f %d\n", flow_edges[b], flow_edges[b + 1],
+                  std::sqrt(flow_sq[b] / (2.0 * flow_n[b])),
+                  std::sqrt(flow_dsq[b] / (2.0 * flow_n[b])), flow_along[b] / flow_n[b],
+                  flow_n[b]);
+    }
+  }
   if (res.frames > 0) {
     res.position_rms_m = std::sqrt(sq_sum / res.frames);
     res.final_error_m = (res.samples.back().p_w_v_est - res.samples.back().p_w_v_true).norm();

@@ -13,7 +13,8 @@
 //   track) is several times the photometric information's claim (~0.1 px);
 // - SyntheticTranslationKeepsScale: with that information alone (alignment_noise_px = 0,
 //   ROVIO's model) the filter fitted the correlated alignment errors with the weakly observable
-//   scale: velocity 18 % low, 0.28 m end error; with alignment_noise_px (indoor set) it holds.
+//   scale: velocity 18 % low, 0.28 m end error; with alignment_noise_px (indoor set) it holds
+//   within the speed sigma the filter claims.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -186,22 +187,38 @@ VioOptions indoor_without_zupt() {
   return opt;
 }
 
+// The noise model of both sets until 2026-12-23 (session 8): ROVIO's accelerometer density
+// (4e-5 m^2/s^3) and bearing random walk (1e-5 rad^2/s) with a 1 px alignment noise. The slow-side
+// experiments below were measured with it and keep it, so that their findings stay reproducible.
+void with_the_earlier_noise_model(VioOptions* o) {
+  o->process_noise.accel_m2ps3 = Vec3::Constant(4e-5);
+  o->process_noise.bearing_rad2ps = 1e-5;
+  o->alignment_noise_px = 1.0;
+}
+
 TEST(VioScale, SyntheticTranslationKeepsScale) {
-  // GIVEN the indoor set (alignment_noise_px > 0) and the same set with ROVIO's model (0)
+  // GIVEN the indoor set (alignment_noise_px > 0) and the same set with ROVIO's noise model
+  // (alignment noise 0, ROVIO's accelerometer density and bearing random walk)
   const VioOptions opt = indoor_without_zupt();
   ASSERT_GT(opt.alignment_noise_px, 0.0);
   VioOptions rovio = opt;
+  with_the_earlier_noise_model(&rovio);
   rovio.alignment_noise_px = 0.0;
   // WHEN each flies 1.53 m
   const ScaleRun fixed = fly(opt);
   const ScaleRun before = fly(rovio);
-  // THEN the indoor set keeps the scale (within 3 %, end error within 2.5 % of the distance); the
-  // photometric information alone underestimated it (the regression this test pins). The end
-  // error was 1.3 %, 2.1 % since re-extraction pauses while static (the slow start of the
-  // minimum-jerk profile counts as static) and the initial yaw variance is zero; the velocity
-  // ratio stays within 1.2 %.
-  EXPECT_NEAR(fixed.velocity_ratio, 1.0, 0.03);
-  EXPECT_LT(fixed.end_error_m, 0.025 * 1.53);
+  // THEN the indoor set's speed error is within twice the speed sigma it claims and below 8 %
+  // (end error below 8 % of the distance); ROVIO's model underestimated the speed by more than
+  // 10 % (the regression this test pins: the photometric information alone fitted the correlated
+  // alignment errors with the scale). Measured 2026-12-23: ratio 1.058 with a claimed sigma of
+  // 7.0 %, end error 0.106 m; ROVIO's model 0.874. On this texture the aligned pixels drift faster
+  // than on the simulator's floor, for which the set's bearing random walk was measured (1e-6
+  // rad^2/s; with the earlier 1e-5 this flight kept the scale within 1.2 %, while the gentle
+  // simulated flights lost 11-17 % of their distance: daemon/vio/README.md, "The measured
+  // alignment error").
+  EXPECT_LT(std::abs(fixed.velocity_ratio - 1.0), 2.0 * fixed.velocity_sigma_rel);
+  EXPECT_NEAR(fixed.velocity_ratio, 1.0, 0.08);
+  EXPECT_LT(fixed.end_error_m, 0.08 * 1.53);
   EXPECT_LT(before.velocity_ratio, 0.9);
 }
 
@@ -221,7 +238,8 @@ TEST(VioScale, OutdoorSetFliesOneSquareSide) {
   // WHEN it flies
   const ScaleRun r = fly(opt, side, 10'500'000'000);
   // THEN the velocity keeps the scale within 3 % and the end error is within 1 % of the side
-  // (measured 2026-12-15: ratio 0.986, end error 6.4 mm). A guard of the outdoor set on a moving
+  // (measured 2026-12-15: ratio 0.986, end error 6.4 mm; 2026-12-23 with the measured noise model:
+  // 1.001, 2.5 mm). A guard of the outdoor set on a moving
   // flight, not a pin of the square's causes: 6 s are too short for them (re-extraction at the
   // updated pixel: 0.988 / 5.8 mm; ROVIO's yaw variance: 0.986 / 7.1 mm).
   EXPECT_NEAR(r.velocity_ratio, 1.0, 0.03);
@@ -247,7 +265,8 @@ TEST(VioScale, GyroNoiseSpreadsButDoesNotBiasTheScaleOnASyntheticSide) {
     sum += fly(opt, side, 10'500'000'000, 0.0018685, seed).velocity_ratio;
   }
   // THEN the mean velocity ratio is the noise-free one's (0.986) within 3 % (measured 2026-12-15:
-  // 1.014, 0.962, 1.019, 1.000, mean 0.999; with a 0.106 m lever arm 1.020, 0.969, 1.028, 1.006)
+  // 1.014, 0.962, 1.019, 1.000, mean 0.999; with a 0.106 m lever arm 1.020, 0.969, 1.028, 1.006;
+  // 2026-12-23 with the measured noise model: 0.999, 0.984, 1.011, 1.009, mean 1.001)
   EXPECT_NEAR(sum / 4.0, 1.0, 0.03);
 }
 
@@ -261,6 +280,7 @@ struct SlowSide {
 SlowSide slow_side() {
   SlowSide s;
   s.rest = load_vio_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  with_the_earlier_noise_model(&s.rest);
   s.rest.init_inverse_distance_per_m = 1.0 / 1.394;
   s.rest.rest_zero_rotation = true;
   s.rovio = s.rest;
