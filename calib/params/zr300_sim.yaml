@@ -12,7 +12,12 @@ cameras:
     intrinsics_px: [276.76636868, 276.686324332, 315.428798139, 238.581093568]
     distortion: [-0.00188836892847, 0.00666532317733, -0.00225766408486, -0.000250205209952]
     T_c_v: [[1.0, 0.0, 0.0, 0.009], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-    timeshift_cam_imu_s: 0.0
+    # Kalibr's t_imu = t_cam + shift: the simulator's sync stamp is the exposure start
+    # (sim/scenarios/default.yaml zr300.camera.timeshift_cam_imu_s 0) and its image shows the middle
+    # of the 5 ms exposure (one render at the midpoint), so the image's instant is the stamp +
+    # exposure / 2, as the --export-euroc camchain says. (0 until 2026-12-23: every simulated
+    # full-stack flight fused images 2.5 ms early.) A scenario with another exposure needs its own.
+    timeshift_cam_imu_s: 0.0025
 imu:
   rate_hz: 200.0
   accel_rate_hz: 250.0

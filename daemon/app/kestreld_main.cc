@@ -265,6 +265,11 @@ int run(const Args& args) {
   std::unique_ptr<daemon::ViSensorNode> vi =
       daemon::ViSensorNode::create(vi_args, participant, args.vehicle);
   if (vi) std::fprintf(stderr, "kestreld: VI sensor: %s\n", vi->description().c_str());
+  // The images' stamps are the exposure start + timeshift_cam_imu (vi_types.h SyncedImage).
+  const int64_t image_timeshift_ns =
+      vi && !vi->calibration().cameras.empty()
+          ? time::from_s(vi->calibration().cameras.front().timeshift_cam_imu_s)
+          : 0;
   std::unique_ptr<daemon::EstimationNode> estimation;
   if (args.odometry == "vio") {
     if (!vi) throw std::runtime_error("--odometry vio needs --vi-sensor");
@@ -566,10 +571,12 @@ int run(const Args& args) {
                   (time::monotonic_ns() - pending.odometry_read_mono_ns));
       // Image exposure -> the first setpoint written whose state holds that image's pose, the
       // same way: once per image (later setpoints on the same pose are not that image's latency).
+      // From the start of the exposure: the image's stamp less the calibration's time shift.
       if (pending.image_stamp_ns >= 0 && pending.image_stamp_ns > last_image_counted_ns) {
         last_image_counted_ns = pending.image_stamp_ns;
         const int64_t host_ns = time::monotonic_ns() - pending.odometry_read_mono_ns;
-        image_latency.add((pending.odometry_read_ns - pending.image_stamp_ns) + host_ns);
+        const int64_t exposure_start_ns = pending.image_stamp_ns - image_timeshift_ns;
+        image_latency.add((pending.odometry_read_ns - exposure_start_ns) + host_ns);
         if (pending.image_received_ns >= 0) {  // the daemon's share: read -> written
           image_arrival_latency.add((pending.odometry_read_ns - pending.image_received_ns) + host_ns);
         }

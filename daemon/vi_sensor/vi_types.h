@@ -22,9 +22,10 @@
 
 namespace kestrel::vi_sensor {
 
-/// One camera frame with its exposure-start time.
+/// One camera frame with the instant it shows: the device's stamp (the ZR300's: the exposure start)
+/// plus the calibration's timeshift_cam_imu (Kalibr: t_imu = t_cam + shift).
 struct SyncedImage {
-  int64_t t_ns = 0;      // exposure start on the host / estimator clock
+  int64_t t_ns = 0;      // that instant on the host / estimator clock
   int64_t t_imu_ns = 0;  // the same instant on the VI sensor's IMU clock (sync event + time shift)
   uint32_t seq = 0;      // the device's frame sequence number
   std::shared_ptr<const vi::RawImage> image;  // 8-bit mono pixels (shared: no copy per consumer)
