@@ -1,6 +1,6 @@
 # kestreld's estimator (daemon/estimation/estimator.h): start-up and health of VIO + fusion.
-# Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default, and
-# anchor_tilt_from_autopilot, false by default);
+# Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default,
+# anchor_tilt_from_autopilot, false by default, and vio_tilt_from_autopilot_rad, 0 = off by default);
 # unknown keys are errors.
 static:                      # the VI-sensor IMU must be still before the VIO starts
   window_s: 1.0              # [s] this long
@@ -18,3 +18,10 @@ start_camera_depth_m: 0.106  # [m] the ground below the camera at start-up, on t
 anchor_tilt_from_autopilot: true  # the odometry frame's tilt from the autopilot's attitude at the first
                              # VIO pose (MSF: q_wv from the core IMU's gravity), not from the VI
                              # sensor's uncalibrated accelerometer (false: o gravity-aligned by the VIO)
+vio_tilt_from_autopilot_rad: 0.003  # [rad] the autopilot's attitude at the VIO's first pose as a
+                             # measurement of the VIO's tilt with this std (0.17 deg), before the anchor:
+                             # corrects the VIO's tilt and, through their correlation, its horizontal
+                             # accelerometer bias (0: off; with the anchor alone the VIO learnt part of
+                             # that bias in flight and tilted against the anchored frame: campaign seed 1
+                             # indoor hover estimated pitch 0.113 -> 0.053 deg, fan 0.229 -> 0.131;
+                             # 0.002 rad: 0.042 / 0.088 but the fan hover's z 7.3 mm; 0.005: 0.073 / 0.185)

@@ -54,6 +54,8 @@ void EstimatorOptions::validate() const {
   require(body_imu_buffer >= 2, "body_imu_buffer", "must be >= 2");
   require(std::isfinite(start_camera_depth_m) && start_camera_depth_m >= 0.0, "start_camera_depth_m",
           "must be >= 0 (0: off)");
+  require(std::isfinite(vio_tilt_from_autopilot_rad) && vio_tilt_from_autopilot_rad >= 0.0,
+          "vio_tilt_from_autopilot_rad", "must be >= 0 (0: off)");
 }
 
 EstimatorOptions EstimatorOptions::load(config::Reader r) {
@@ -78,6 +80,8 @@ EstimatorOptions EstimatorOptions::load(config::Reader r) {
   o.body_imu_buffer = r.optional<int>("body_imu_buffer", o.body_imu_buffer, Range::at_least(2.0));
   o.start_camera_depth_m = r.optional<double>("start_camera_depth_m", o.start_camera_depth_m, Range::at_least(0.0));
   o.anchor_tilt_from_autopilot = r.optional<bool>("anchor_tilt_from_autopilot", o.anchor_tilt_from_autopilot);
+  o.vio_tilt_from_autopilot_rad = r.optional<double>(
+      "vio_tilt_from_autopilot_rad", o.vio_tilt_from_autopilot_rad, Range::at_least(0.0));
   o.validate();
   return o;
 }
@@ -95,6 +99,7 @@ void EstimatorOptions::save(config::Writer w) const {
   w.set("initial_p_w_b_m", initial_p_w_b_m);
   w.set("start_camera_depth_m", start_camera_depth_m);
   w.set("anchor_tilt_from_autopilot", anchor_tilt_from_autopilot);
+  w.set("vio_tilt_from_autopilot_rad", vio_tilt_from_autopilot_rad);
   w.set("body_imu_buffer", body_imu_buffer);
 }
 
@@ -177,6 +182,10 @@ std::optional<vio::FrameReport> Estimator::add_image(const vio::ImageView& image
   last_frame_ = vio_.add_image(image);
   ++frames_;
   if (!vio_.initialised()) return last_frame_;
+  if (!was_initialised && have_attitude_ && options_.vio_tilt_from_autopilot_rad > 0.0) {
+    const Eigen::Matrix3d R_w_v = q_w_b_autopilot_.toRotationMatrix() * T_b_v_.rotation_matrix();
+    vio_.tilt_update(R_w_v.transpose() * Eigen::Vector3d::UnitZ(), options_.vio_tilt_from_autopilot_rad);
+  }
   const vio::Odometry od = vio_.odometry();
   if (!od.p_o_v_m.allFinite() || !od.q_o_v.coeffs().allFinite()) return last_frame_;
   if (!was_initialised) {

@@ -72,6 +72,12 @@ struct EstimatorOptions {
   //   true:  the autopilot's attitude (its calibrated IMU's gravity): R_w_o = R_w_b R_b_v R_o_v0^T
   //          in full, as MSF initialises its world-vision rotation from the core IMU's gravity.
   bool anchor_tilt_from_autopilot = false;
+  // The autopilot's attitude at the VIO's first pose, through the mount, as a measurement of the
+  // VIO's tilt with this std per axis [rad] (VioFilter::tilt_update), before the anchor: the
+  // VIO's own tilt at rest is its accelerometer's gravity (bias / g off), correlated with its bias
+  // estimate, so the update corrects both; with the anchor alone the VIO learnt part of that
+  // bias in flight and its tilt moved by as much against the anchored frame. 0: off.
+  double vio_tilt_from_autopilot_rad = 0.0;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -85,6 +91,7 @@ struct EstimatorOptions {
 //   body_imu_buffer: N
 //   start_camera_depth_m: 0.106
 //   anchor_tilt_from_autopilot: true
+//   vio_tilt_from_autopilot_rad: 0.002
 EstimatorOptions load_estimator_options(const std::string& path);
 EstimatorOptions parse_estimator_options(const std::string& yaml_text,
                                          const std::string& source_name = "<estimator options>");

@@ -467,6 +467,44 @@ void VioFilter::refresh_patches(FrameReport* report) {
   }
 }
 
+Eigen::Matrix<double, 3, 2> tilt_basis(const Vec3& u) {
+  const Vec3 a = std::abs(u.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  Eigen::Matrix<double, 3, 2> B;
+  B.col(0) = u.cross(a).normalized();
+  B.col(1) = u.cross(B.col(0));
+  return B;
+}
+
+Eigen::Vector2d tilt_residual(const Eigen::Quaterniond& q_o_v, const Vec3& up_v,
+                              const Eigen::Matrix<double, 3, 2>& B) {
+  return B.transpose() * (up_v.normalized() - q_o_v.conjugate() * Vec3::UnitZ());
+}
+
+Eigen::Matrix<double, 2, 3> tilt_jacobian(const Eigen::Quaterniond& q_o_v,
+                                          const Eigen::Matrix<double, 3, 2>& B) {
+  // R(dtheta)^T e_z = Exp(-dtheta) u ~ u + [u]x dtheta.
+  return -B.transpose() * math::hat(q_o_v.conjugate() * Vec3::UnitZ());
+}
+
+bool VioFilter::tilt_update(const Vec3& up_v, double sigma_rad) {
+  if (!initialised_ || !(sigma_rad > 0.0) || !std::isfinite(sigma_rad) || !up_v.allFinite() ||
+      !(up_v.norm() > 1e-9)) {
+    return false;
+  }
+  const Eigen::Matrix<double, 3, 2> B = tilt_basis(x_.q_o_v.conjugate() * Vec3::UnitZ());
+  const Eigen::Vector2d r = tilt_residual(x_.q_o_v, up_v, B);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(2, P_.rows());
+  H.block<2, 3>(0, I::kAtt) = -tilt_jacobian(x_.q_o_v, B);
+  const Eigen::MatrixXd PHt = P_ * H.transpose();
+  const Mat2 S = H * PHt + sigma_rad * sigma_rad * Mat2::Identity();
+  const Eigen::LDLT<Mat2> ldlt(S);
+  const Eigen::MatrixXd K = ldlt.solve(PHt.transpose()).transpose();
+  x_ = boxplus(x_, K * r);
+  P_.noalias() -= K * PHt.transpose();
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  return true;
+}
+
 void VioFilter::zero_velocity_update(FrameReport* report) {
   const Mat3 S =
       P_.block<3, 3>(I::kVel, I::kVel) + options_.zero_velocity_var_m2ps2 * Mat3::Identity();

@@ -139,6 +139,16 @@ struct VioHealth {
 // One landmark as published (landmark tracks): camera-frame bearing and inverse distance with their
 // variances, the pixel it was last aligned at and its position in o,
 //   p_o_l = p_o_v + R_o_v (p_v_c + R_v_c mu_c / rho).
+// The tilt measurement of VioFilter::tilt_update. tilt_basis(u): two unit vectors spanning the
+// plane normal to the unit vector u. tilt_residual: r = B^T (up_v / |up_v| - R_o_v^T e_z) for the
+// basis B (held fixed while linearising); tilt_jacobian: d r / d dtheta = -B^T [u]x, dtheta the
+// right perturbation of q_o_v and u = R_o_v^T e_z (the update's H is its negative).
+Eigen::Matrix<double, 3, 2> tilt_basis(const Eigen::Vector3d& u);
+Eigen::Vector2d tilt_residual(const Eigen::Quaterniond& q_o_v, const Eigen::Vector3d& up_v,
+                              const Eigen::Matrix<double, 3, 2>& B);
+Eigen::Matrix<double, 2, 3> tilt_jacobian(const Eigen::Quaterniond& q_o_v,
+                                          const Eigen::Matrix<double, 3, 2>& B);
+
 struct LandmarkOutput {
   int64_t id = -1;
   int slot = -1;
@@ -181,6 +191,14 @@ class VioFilter {
 
   void add_imu(const ImuSample& sample);
   FrameReport add_image(const ImageView& image);
+  // A measurement of the tilt from another sensor: up_v, the world's up direction (against
+  // gravity) in the IMU frame v, e.g. from a calibrated autopilot's attitude through the mount,
+  // with std sigma_rad per tilt axis. Residual r = B^T (up_v - R_o_v^T e_z) in a basis B of the
+  // plane normal to the predicted up direction u, H = B^T [u]x on the attitude's right
+  // perturbation (yaw unobserved); an EKF update of the whole state, so the accelerometer bias
+  // moves with the tilt through their correlation (initialisation.tilt_from_gravity). False (and
+  // nothing changed) before initialisation or for a bad input.
+  bool tilt_update(const Eigen::Vector3d& up_v, double sigma_rad);
 
   bool initialised() const { return initialised_; }
   int64_t time_ns() const { return t_ns_; }

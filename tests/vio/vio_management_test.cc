@@ -144,6 +144,77 @@ TEST(VioInit, TiltFromGravityIsCorrelatedWithTheAccelerometerBias) {
 // WHEN the filter initialises
 // THEN the first features start at that depth along the optical axis (rho0 = mu_z / 1.2 m), not
 //      at the options' initial inverse distance (0.5 / m: 2 m, for the flight height)
+TEST(VioTilt, TiltJacobianMatchesNumericDifferentiation) {
+  // GIVEN attitudes from level to 80 deg of tilt and a measured up direction
+  const Vec3 up(0.05, -0.03, 1.0);
+  for (const Quat& q : {Quat::Identity(), Quat(Eigen::AngleAxisd(0.4, Vec3(1, 2, 0.5).normalized())),
+                        Quat(Eigen::AngleAxisd(1.4, Vec3::UnitY()))}) {
+    const Eigen::Matrix<double, 3, 2> B = tilt_basis(q.conjugate() * Vec3::UnitZ());
+    // THEN B is orthonormal and normal to the predicted up direction
+    EXPECT_LT((B.transpose() * B - Eigen::Matrix2d::Identity()).norm(), 1e-12);
+    EXPECT_LT((B.transpose() * (q.conjugate() * Vec3::UnitZ())).norm(), 1e-12);
+    // AND the hand-derived Jacobian matches central differences of the right perturbation
+    const Eigen::Matrix<double, 2, 3> J = tilt_jacobian(q, B);
+    Eigen::Matrix<double, 2, 3> Jn;
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 d = h * Vec3::Unit(k);
+      Jn.col(k) = (tilt_residual(q * math::exp_quat(d), up, B) - tilt_residual(q * math::exp_quat(-d), up, B)) /
+                  (2 * h);
+    }
+    EXPECT_LT((J - Jn).norm(), 1e-8) << J << "\nvs\n" << Jn;
+    // AND yaw (about the up direction) does not change the residual
+    EXPECT_LT((J * (q.conjugate() * Vec3::UnitZ())).norm(), 1e-12);
+  }
+}
+
+TEST(VioTilt, AnotherSensorsTiltCorrectsTheTiltAndTheAccelerometerBias) {
+  // GIVEN a still filter initialised with tilt_from_gravity from a biased, noise-free
+  // accelerometer (the filter told so: the gravity window's own noise would take its share of the
+  // correction, P_ba / (P_ba + Q_n))
+  const Vec3 ba_true(0.06, -0.04, 0.02);
+  StillScene s;
+  VioOptions o;
+  o.tilt_from_gravity = true;
+  o.process_noise.accel_m2ps3 = Vec3::Constant(1e-9);
+  VioFilter f(o, s.cam);
+  f.set_extrinsics(Quat::Identity(), Vec3::Zero());
+  EXPECT_FALSE(f.tilt_update(Vec3::UnitZ(), 1e-3));  // not initialised: refused
+  int64_t t_last = 0;
+  for (int64_t t = 0; t <= 300'000'000; t += kImuPeriod_ns) {
+    ImuSample m;
+    m.t_ns = t;
+    m.gyro_radps = s.gyro_bias;
+    m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true;
+    f.add_imu(m);
+    t_last = t;
+  }
+  const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+  ASSERT_TRUE(f.add_image({t_last, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()})
+                  .initialised);
+  const Vec3 up_true = s.q_o_v.conjugate() * Vec3::UnitZ();
+  const Vec3 up_before = f.state().q_o_v.conjugate() * Vec3::UnitZ();
+  const Vec3 ba_before = f.state().ba_v_mps2;
+  EXPECT_GT((up_true - up_before).norm(), 5e-3);  // the bias tilts the estimate by ~ |ba| / g
+  EXPECT_FALSE(f.tilt_update(Vec3(NAN, 0, 1), 1e-3));  // bad input: refused, nothing changed
+  EXPECT_FALSE(f.tilt_update(Vec3::UnitZ(), 0.0));
+  EXPECT_EQ(f.state().ba_v_mps2, ba_before);
+  // WHEN another sensor gives the true up direction to 1e-4 rad
+  ASSERT_TRUE(f.tilt_update(up_true, 1e-4));
+  // THEN the tilt is the true one to ~1e-4 and the horizontal accelerometer bias moved to the
+  // true one through their correlation (the vertical one, which the gravity magnitude fixes, is
+  // not the tilt's business)
+  const Vec3 up_after = f.state().q_o_v.conjugate() * Vec3::UnitZ();
+  EXPECT_LT((up_true - up_after).norm(), 3e-4);
+  const Eigen::Matrix<double, 3, 2> B = tilt_basis(up_true);
+  const Eigen::Vector2d ba_err = B.transpose() * (f.state().ba_v_mps2 - ba_true);
+  EXPECT_LT(ba_err.norm(), 0.1 * (B.transpose() * ba_true).norm()) << ba_err.transpose();
+  // AND the tilt's covariance shrank to the measurement's
+  using I = StateIndex;
+  const Eigen::Matrix3d P_att = f.covariance().block<3, 3>(I::kAtt, I::kAtt);
+  EXPECT_LT(std::sqrt(B.col(0).dot(P_att * B.col(0))), 1.5e-4);
+}
+
 TEST(VioInit, FirstFeaturesStartAtTheStartDepth) {
   for (const bool from_scene : {false, true}) {
     StillScene s;
