@@ -24,4 +24,5 @@ vio_tilt_from_autopilot_rad: 0.003  # [rad] the autopilot's attitude at the VIO'
                              # accelerometer bias (0: off; with the anchor alone the VIO learnt part of
                              # that bias in flight and tilted against the anchored frame: campaign seed 1
                              # indoor hover estimated pitch 0.113 -> 0.053 deg, fan 0.229 -> 0.131;
-                             # 0.002 rad: 0.042 / 0.088 but the fan hover's z 7.3 mm; 0.005: 0.073 / 0.185)
+                             # 0.002 rad: 0.042 / 0.088 but the fan hover's z 7.3 mm; 0.005: 0.073 / 0.185).
+                             # Only for a VIO set with initialisation.tilt_from_gravity (indoors).

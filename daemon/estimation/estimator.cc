@@ -182,7 +182,11 @@ std::optional<vio::FrameReport> Estimator::add_image(const vio::ImageView& image
   last_frame_ = vio_.add_image(image);
   ++frames_;
   if (!vio_.initialised()) return last_frame_;
-  if (!was_initialised && have_attitude_ && options_.vio_tilt_from_autopilot_rad > 0.0) {
+  // Only with the VIO's tilt_from_gravity: its tilt-bias correlation lets the measurement correct
+  // the accelerometer bias too; without it the bias stays and the VIO's gravity pulls the tilt
+  // back (the outdoor set: campaign seed 1's square lost tracking at 422 s with it).
+  if (!was_initialised && have_attitude_ && options_.vio_tilt_from_autopilot_rad > 0.0 &&
+      vio_.options().tilt_from_gravity) {
     const Eigen::Matrix3d R_w_v = q_w_b_autopilot_.toRotationMatrix() * T_b_v_.rotation_matrix();
     vio_.tilt_update(R_w_v.transpose() * Eigen::Vector3d::UnitZ(), options_.vio_tilt_from_autopilot_rad);
   }

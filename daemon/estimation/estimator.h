@@ -14,7 +14,9 @@
 //      static.window_s: the means over blocks of static.block_s (vibration averages out) within
 //      static.gyro_radps / static.accel_mps2 of the window's mean;
 //   2. initialising: the VIO initialises from gravity (roll and pitch; its gyro bias from the
-//      window) and tracks features; at its first pose the odometry frame o is anchored in the
+//      window) and tracks features; at its first pose (with vio_tilt_from_autopilot_rad > 0)
+//      the autopilot's attitude through the mount measures its tilt (VioFilter::tilt_update),
+//      then the odometry frame o is anchored in the
 //      world w (north-west-up, origin the take-off point): with the body at initial_p_w_b_m and
 //      the autopilot's attitude q_w_b (its yaw from the compass),
 //        R_w_v0 = R_w_b R_b_v,  R_w_o = Rz(yaw(R_w_v0 R_o_v0^T))  (o and w are gravity-aligned),
@@ -76,7 +78,8 @@ struct EstimatorOptions {
   // VIO's tilt with this std per axis [rad] (VioFilter::tilt_update), before the anchor: the
   // VIO's own tilt at rest is its accelerometer's gravity (bias / g off), correlated with its bias
   // estimate, so the update corrects both; with the anchor alone the VIO learnt part of that
-  // bias in flight and its tilt moved by as much against the anchored frame. 0: off.
+  // bias in flight and its tilt moved by as much against the anchored frame. Only when the VIO's
+  // initialisation.tilt_from_gravity is on (the correlation; the indoor set). 0: off.
   double vio_tilt_from_autopilot_rad = 0.0;
 
   // Throws std::invalid_argument naming the first bad field.
