@@ -87,6 +87,23 @@ TEST(VioInit, GravityAlignedFromTheAccelerometerAndGyroBiasFromTheGyro) {
 //      true bias onto the true tilt error (the sign and the scale of the correlation), the tilt
 //      covariance is [u]x (P_ba + Q_n) [u]x^T / g^2 with no yaw component, and with a bias of zero
 //      the tilt error is zero
+// Feeds `f` 0.3 s of a still IMU (the scene's attitude, its gyro bias, the accelerometer biased by
+// ba_true, noise-free) and then one image of the scene: the filter initialises from gravity.
+bool initialise_still_biased(StillScene& s, const Vec3& ba_true, VioFilter* f) {
+  int64_t t_last = 0;
+  for (int64_t t = 0; t <= 300'000'000; t += kImuPeriod_ns) {
+    ImuSample m;
+    m.t_ns = t;
+    m.gyro_radps = s.gyro_bias;
+    m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true;
+    f->add_imu(m);
+    t_last = t;
+  }
+  const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+  const ImageView view{t_last, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()};
+  return f->add_image(view).initialised;
+}
+
 TEST(VioInit, TiltFromGravityIsCorrelatedWithTheAccelerometerBias) {
   for (const Vec3& ba_true : {Vec3(0.06, -0.04, 0.02), Vec3(-0.03, 0.05, -0.01)}) {
     StillScene s;
@@ -95,18 +112,7 @@ TEST(VioInit, TiltFromGravityIsCorrelatedWithTheAccelerometerBias) {
     o.init_accel_bias_var_m2ps4 = Vec3(9e-4, 4e-4, 1e-4);
     VioFilter f(o, s.cam);
     f.set_extrinsics(Quat::Identity(), Vec3::Zero());
-    int64_t t_last = 0;
-    for (int64_t t = 0; t <= 300'000'000; t += kImuPeriod_ns) {
-      ImuSample m;
-      m.t_ns = t;
-      m.gyro_radps = s.gyro_bias;
-      m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true;
-      f.add_imu(m);
-      t_last = t;
-    }
-    const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
-    const ImageView view{t_last, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()};
-    ASSERT_TRUE(f.add_image(view).initialised);
+    ASSERT_TRUE(initialise_still_biased(s, ba_true, &f));
     using I = StateIndex;
     const Eigen::MatrixXd& P = f.covariance();
     const Eigen::Matrix3d P_ba = P.block<3, 3>(I::kAccBias, I::kAccBias);
@@ -180,18 +186,7 @@ TEST(VioTilt, AnotherSensorsTiltCorrectsTheTiltAndTheAccelerometerBias) {
   VioFilter f(o, s.cam);
   f.set_extrinsics(Quat::Identity(), Vec3::Zero());
   EXPECT_FALSE(f.tilt_update(Vec3::UnitZ(), 1e-3));  // not initialised: refused
-  int64_t t_last = 0;
-  for (int64_t t = 0; t <= 300'000'000; t += kImuPeriod_ns) {
-    ImuSample m;
-    m.t_ns = t;
-    m.gyro_radps = s.gyro_bias;
-    m.accel_mps2 = s.q_o_v.conjugate() * Vec3(0, 0, kG) + ba_true;
-    f.add_imu(m);
-    t_last = t;
-  }
-  const std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
-  ASSERT_TRUE(f.add_image({t_last, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()})
-                  .initialised);
+  ASSERT_TRUE(initialise_still_biased(s, ba_true, &f));
   const Vec3 up_true = s.q_o_v.conjugate() * Vec3::UnitZ();
   const Vec3 up_before = f.state().q_o_v.conjugate() * Vec3::UnitZ();
   const Vec3 ba_before = f.state().ba_v_mps2;

@@ -197,29 +197,39 @@ void with_the_earlier_noise_model(VioOptions* o) {
 }
 
 TEST(VioScale, SyntheticTranslationKeepsScale) {
-  // GIVEN the indoor set (alignment_noise_px > 0) and the same set with ROVIO's noise model
-  // (alignment noise 0, ROVIO's accelerometer density and bearing random walk)
-  const VioOptions opt = indoor_without_zupt();
+  // GIVEN the indoor set with the noise model this regression was found with (until 2026-12-23:
+  // ROVIO's bearing random walk and accelerometer density, 1 px alignment noise) and the same with
+  // ROVIO's photometric model alone (alignment noise 0)
+  VioOptions opt = indoor_without_zupt();
+  with_the_earlier_noise_model(&opt);
   ASSERT_GT(opt.alignment_noise_px, 0.0);
   VioOptions rovio = opt;
-  with_the_earlier_noise_model(&rovio);
   rovio.alignment_noise_px = 0.0;
   // WHEN each flies 1.53 m
   const ScaleRun fixed = fly(opt);
   const ScaleRun before = fly(rovio);
-  // THEN the indoor set's speed error is within twice the speed sigma it claims and below 8 %
-  // (end error below 8 % of the distance); ROVIO's model underestimated the speed by more than
-  // 10 % (the regression this test pins: the photometric information alone fitted the correlated
-  // alignment errors with the scale). Measured 2026-12-23: ratio 1.058 with a claimed sigma of
-  // 7.0 %, end error 0.106 m; ROVIO's model 0.874. On this texture the aligned pixels drift faster
-  // than on the simulator's floor, for which the set's bearing random walk was measured (1e-6
-  // rad^2/s; with the earlier 1e-5 this flight kept the scale within 1.2 %, while the gentle
-  // simulated flights lost 11-17 % of their distance: daemon/vio/README.md, "The measured
-  // alignment error").
-  EXPECT_LT(std::abs(fixed.velocity_ratio - 1.0), 2.0 * fixed.velocity_sigma_rel);
-  EXPECT_NEAR(fixed.velocity_ratio, 1.0, 0.08);
-  EXPECT_LT(fixed.end_error_m, 0.08 * 1.53);
+  // THEN the alignment noise keeps the scale (within 3 %, end error within 2.5 % of the distance);
+  // the photometric information alone underestimated it (the regression this test pins). The end
+  // error was 1.3 %, 2.1 % since re-extraction pauses while static (the slow start of the
+  // minimum-jerk profile counts as static) and the initial yaw variance is zero; the velocity
+  // ratio stays within 1.2 %.
+  EXPECT_NEAR(fixed.velocity_ratio, 1.0, 0.03);
+  EXPECT_LT(fixed.end_error_m, 0.025 * 1.53);
   EXPECT_LT(before.velocity_ratio, 0.9);
+}
+
+TEST(VioScale, SyntheticTranslationWithTheIndoorSetIsWithinItsClaimedSigma) {
+  // GIVEN the indoor set as committed (the noise model measured on the simulator's floor,
+  // daemon/vio/README.md "The measured alignment error")
+  const VioOptions opt = indoor_without_zupt();
+  // WHEN it flies the 1.53 m of SyntheticTranslationKeepsScale
+  const ScaleRun r = fly(opt);
+  // THEN its speed error is within twice the speed sigma the filter claims. Measured 2026-12-23:
+  // ratio 1.057 with a claimed sigma of 7.5 %, end error 0.104 m: on this texture the aligned
+  // pixels drift faster than on the simulator's floor (young tracks 0.09 px, 0.53 px over a
+  // track), so the set's bearing random walk (1e-6 rad^2/s) is small for it, while the gentle
+  // simulated flights' Monte-Carlo NEES passes with it.
+  EXPECT_LT(std::abs(r.velocity_ratio - 1.0), 2.0 * r.velocity_sigma_rel);
 }
 
 // The cheap moving flight of the default suite (the simulated square and gentle flights need
