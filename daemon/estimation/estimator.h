@@ -94,7 +94,7 @@ struct EstimatorOptions {
 //   body_imu_buffer: N
 //   start_camera_depth_m: 0.106
 //   anchor_tilt_from_autopilot: true
-//   vio_tilt_from_autopilot_rad: 0.002
+//   vio_tilt_from_autopilot_rad: 0.003
 EstimatorOptions load_estimator_options(const std::string& path);
 EstimatorOptions parse_estimator_options(const std::string& yaml_text,
                                          const std::string& source_name = "<estimator options>");

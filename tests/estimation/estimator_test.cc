@@ -24,8 +24,8 @@ Transform sim_T_b_v() {
 }
 
 struct Rig {
-  explicit Rig(EstimatorOptions options = {})
-      : est(options, vio::VioOptions{}, fusion::FusionOptions{}, camera::zr300_fisheye_intrinsics(), T_b_v,
+  explicit Rig(EstimatorOptions options = {}, vio::VioOptions vio_options = {})
+      : est(options, vio_options, fusion::FusionOptions{}, camera::zr300_fisheye_intrinsics(), T_b_v,
             Transform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.009, 0.0, 0.0))) {}
   Transform T_b_v = sim_T_b_v();
   Eigen::Quaterniond q_w_b{Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ())};
@@ -69,7 +69,8 @@ TEST(EstimatorOptions, ParseAndErrors) {
   const EstimatorOptions o = parse_estimator_options(
       "static: {window_s: 0.5, block_s: 0.05, gyro_radps: 0.02, accel_mps2: 0.2}\n"
       "health: {min_tracked_features: 5, max_pose_age_s: 0.3, max_recent_nis: 40}\n"
-      "initial_p_w_b_m: [1, 2, 0]\nbody_imu_buffer: 50\nanchor_tilt_from_autopilot: true\n");
+      "initial_p_w_b_m: [1, 2, 0]\nbody_imu_buffer: 50\nanchor_tilt_from_autopilot: true\n"
+      "vio_tilt_from_autopilot_rad: 0.003\n");
   EXPECT_DOUBLE_EQ(o.static_window_s, 0.5);
   EXPECT_DOUBLE_EQ(o.static_block_s, 0.05);
   EXPECT_EQ(o.min_tracked_features, 5);
@@ -77,13 +78,16 @@ TEST(EstimatorOptions, ParseAndErrors) {
   EXPECT_EQ(o.initial_p_w_b_m, Eigen::Vector3d(1, 2, 0));
   EXPECT_EQ(o.body_imu_buffer, 50);
   EXPECT_TRUE(o.anchor_tilt_from_autopilot);
+  EXPECT_DOUBLE_EQ(o.vio_tilt_from_autopilot_rad, 0.003);
   EXPECT_THROW(parse_estimator_options("static: {windw_s: 1}\n"), config::Error);
+  EXPECT_THROW(parse_estimator_options("vio_tilt_from_autopilot_rad: -0.1\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("health: {max_pose_age_s: -1}\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("static: {window_s: 0.1, block_s: 0.2}\n"), std::invalid_argument);
   // Round trip through the writer.
   const EstimatorOptions back = parse_estimator_options(config::to_yaml(o));
   EXPECT_DOUBLE_EQ(back.static_gyro_radps, o.static_gyro_radps);
   EXPECT_TRUE(back.anchor_tilt_from_autopilot);
+  EXPECT_DOUBLE_EQ(back.vio_tilt_from_autopilot_rad, 0.003);
 }
 
 // GIVEN a VI IMU that swings, then stands still
@@ -149,6 +153,42 @@ TEST(Estimator, AnchorsTheTiltFromTheAutopilotWhenAsked) {
               tilt_deg[0], tilt_deg[1]);
   EXPECT_NEAR(tilt_deg[0], std::atan(0.06 / 9.81) * 180.0 / M_PI, 0.05);
   EXPECT_LT(tilt_deg[1], 1e-4);
+}
+
+// GIVEN the vehicle level on the ground, the VI-sensor accelerometer biased by 0.06 m/s^2 across
+//       its gravity, a VIO set with the tilt-bias correlation (tilt_from_gravity) and the
+//       autopilot's tilt as a measurement of the VIO's (vio_tilt_from_autopilot_rad)
+// WHEN the VIO initialises
+// THEN the VIO's own gravity is the autopilot's (o gravity-aligned in w to the measurement's
+//      accuracy, where without the measurement it is off by bias / g) and its accelerometer bias
+//      estimate took up the bias; a VIO set without the correlation is left alone
+TEST(Estimator, GivesTheVioTheAutopilotsTiltWhenAsked) {
+  for (const bool correlated : {true, false}) {
+    EstimatorOptions o;
+    o.anchor_tilt_from_autopilot = true;
+    o.vio_tilt_from_autopilot_rad = 1e-4;
+    vio::VioOptions v;
+    v.tilt_from_gravity = correlated;
+    v.process_noise.accel_m2ps3 = Eigen::Vector3d::Constant(1e-9);  // a noise-free accelerometer
+    Rig r(o, v);
+    r.accel_bias_v_mps2 = Eigen::Vector3d(0.06, 0.0, 0.0);
+    r.vi_imu(0, 1200 * kMs);
+    for (time_ns t = 0; t <= 1200 * kMs; t += 20 * kMs) r.body_imu(t);
+    ASSERT_TRUE(r.image(1200 * kMs).has_value());
+    ASSERT_TRUE(r.est.vio().initialised());
+    const Eigen::Vector3d z = r.est.T_w_o().rotation() * Eigen::Vector3d::UnitZ();
+    const double o_tilt_rad = std::acos(std::min(1.0, z.z()));
+    const double ba_x = r.est.vio().state().ba_v_mps2.x();
+    std::printf("tilt_from_gravity %d: o tilted %.5f rad in w, VIO accel bias x %.4f m/s^2\n",
+                correlated ? 1 : 0, o_tilt_rad, ba_x);
+    if (correlated) {
+      EXPECT_LT(o_tilt_rad, 3e-4);          // bias / g = 6.1e-3 rad without the measurement
+      EXPECT_NEAR(ba_x, 0.06, 0.006);
+    } else {
+      EXPECT_NEAR(o_tilt_rad, std::atan(0.06 / 9.81), 3e-4);  // not applied
+      EXPECT_NEAR(ba_x, 0.0, 1e-9);
+    }
+  }
 }
 
 }  // namespace
