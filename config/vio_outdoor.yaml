@@ -47,7 +47,13 @@ process_noise:               # continuous-time densities (variance per second)
   gyro_bias_rad2ps3: [1.0e-8, 1.0e-8, 1.0e-8]  # [rad^2/s^3]
   extrinsic_position_m2ps: 1.0e-8              # [m^2/s] (only when estimated)
   extrinsic_attitude_rad2ps: 1.0e-8            # [rad^2/s] (only when estimated)
-  inverse_distance_per_m2ps: 1.0e-4            # [1/(m^2 s)] on each landmark's inverse distance
+  # CHANGED (1e-4, ROVIO's), OUTDOOR: a static point's inverse distance has no process noise of its
+  # own (the robocentric prediction moves it exactly); the random walk only absorbs model error,
+  # and on the simulated square it pulled the scale down (seed 1: speed estimated / true 0.93 at
+  # 1e-4, 0.80 at 1e-3, 0.99 at 1e-5). 3e-5 on the square's seeds 1-3 (daemon/vio/README.md,
+  # "The square's consistency"): Monte-Carlo NEES 60.9 -> 97.6 % of frames inside, drift 0.636 /
+  # 0.539 / 0.658 -> 0.521 / 0.674 / 0.428 %; 1e-5 was conservative (seed 1 NEES mean 2.8).
+  inverse_distance_per_m2ps: 3.0e-5            # [1/(m^2 s)] on each landmark's inverse distance
   # CHANGED (1e-5): the measured drift of a tracked point, as indoors.
   bearing_rad2ps: 1.0e-6                       # [rad^2/s] on each landmark's bearing
 image_update:

@@ -52,19 +52,21 @@ if(TARGET kestrel_dataset AND TARGET kestrel_vi_sensor AND TARGET kestrel_kalibr
   endfunction()
   vio_sim_export(hover_60s hover_60s 1 0 hover_60s)
   vio_sim_test(hover_60s hover_60s)
-  # The moving flights do not meet the issue's figures yet (daemon/vio/README.md, "Measured"): their
-  # exports (the square: 459 s, 13768 images, ~4 min CPU) run only with -DKESTREL_VIO_SIM_MOVING=ON;
-  # without them the tests skip.
-  option(KESTREL_VIO_SIM_MOVING "export the moving VIO flights (square, NEES) in the tests" OFF)
+  # The gentle trajectory's Monte-Carlo NEES (4 seeds x 12 s, ~10 s CPU and 92 MB per export).
+  foreach(seed 1 2 3 4)
+    vio_sim_export(gentle_seed${seed} trajectory_gentle ${seed} 12 gentle)
+  endforeach()
+  vio_sim_test(nees gentle)
+  # The square's exports (459 s, 13768 images, 3.5 GB, ~4.5 min CPU each; three seeds) are too long
+  # for the suite: they run only with -DKESTREL_VIO_SIM_MOVING=ON; without them the tests skip.
+  option(KESTREL_VIO_SIM_MOVING "export the VIO's square flights (drift, Monte-Carlo NEES) in the tests" OFF)
   if(KESTREL_VIO_SIM_MOVING)
     vio_sim_export(square_180m square_180m 1 0 square_180m)
-    foreach(seed 1 2 3 4)
-      vio_sim_export(gentle_seed${seed} trajectory_gentle ${seed} 12 gentle)
+    foreach(seed 2 3)
+      vio_sim_export(square_180m_seed${seed} square_180m ${seed} 0 square_180m)
     endforeach()
     vio_sim_test(square_180m square_180m)
-    vio_sim_test(nees gentle)
   else()
     vio_sim_test(square_180m)
-    vio_sim_test(nees)
   endif()
 endif()

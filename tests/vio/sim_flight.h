@@ -302,7 +302,10 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
     if (view.t_ns - t0_ns > 1'000'000'000) res.min_tracked = std::min(res.min_tracked, rep.tracked);
     // NEES of (v_v, tilt).
     const Eigen::Matrix3d R_v_w = q_w_v.toRotationMatrix().transpose();
-    const Eigen::Vector3d e_v = x.v_v_mps - R_v_w * v_w_v;
+    // Both errors as true (-) estimate, the convention of the filter's error state (state.h:
+    // true = estimate (+) delta, delta ~ N(0, P)); with opposite signs the cross-covariance
+    // P_vt would enter the NEES with the wrong sign.
+    const Eigen::Vector3d e_v = R_v_w * v_w_v - x.v_v_mps;
     const Eigen::Matrix3d R_o_v_true = R_w_o.transpose() * q_w_v.toRotationMatrix();
     const Eigen::Vector3d dtheta = math::log(Eigen::Matrix3d(R_o_v.transpose() * R_o_v_true));
     const Eigen::Vector3d g_v = R_o_v.transpose() * Eigen::Vector3d::UnitZ();
@@ -524,6 +527,14 @@ inline MonteCarloNees monte_carlo_nees(const std::vector<FlightResult>& runs) {
     mc.mean_anees = sum / frames;
   }
   return mc;
+}
+
+inline void print(const MonteCarloNees& mc) {
+  std::printf(
+      "Monte-Carlo NEES (%d runs, %d frames, 5 dof): mean ANEES %.2f; bounds [%.2f, %.2f]; "
+      "inside %.1f %%, below %.1f %%, above %.1f %%\n",
+      mc.runs, mc.frames, mc.mean_anees, mc.lower, mc.upper, 100.0 * mc.inside_fraction,
+      100.0 * mc.below_fraction, 100.0 * mc.above_fraction);
 }
 
 // ---- test helpers ----

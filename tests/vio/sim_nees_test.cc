@@ -38,11 +38,7 @@ TEST(VioSimNees, MonteCarloNeesWithinItsBounds) {
     test::print(dir.c_str(), runs.back());
   }
   const test::MonteCarloNees mc = test::monte_carlo_nees(runs);
-  std::printf(
-      "Monte-Carlo NEES (%d runs, %d frames, 5 dof): mean ANEES %.2f; bounds [%.2f, %.2f]; "
-      "inside %.1f %%, below %.1f %%, above %.1f %%\n",
-      mc.runs, mc.frames, mc.mean_anees, mc.lower, mc.upper, 100.0 * mc.inside_fraction,
-      100.0 * mc.below_fraction, 100.0 * mc.above_fraction);
+  test::print(mc);
   // THEN the average NEES lies within its 95 % bounds over the run
   EXPECT_GE(mc.frames, 300);
   EXPECT_GE(mc.inside_fraction, kMinInside);
