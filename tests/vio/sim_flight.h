@@ -15,7 +15,8 @@
 // grows without bound and the gauge above zeroes their error at t0), so the NEES is evaluated on
 // the observable part of the state: the robocentric velocity v_v and the tilt (attitude error
 // orthogonal to gravity), 5 dof:
-//   e_v = v_v - R_w_v^T v_w_v,   dtheta = Log(R_o_v^T R_o_v,true) with R_o_v,true = R_w_o^T R_w_v,
+//   e_v = R_w_v^T v_w_v - v_v,   dtheta = Log(R_o_v^T R_o_v,true) with R_o_v,true = R_w_o^T R_w_v
+//   (both truth (-) estimate: observable_error below),
 //   e_t = B^T dtheta, B (3x2) an orthonormal basis of the plane orthogonal to g_v = R_o_v^T e_z
 //   (the component along g_v is a rotation about the world vertical: yaw),
 //   NEES_k = [e_v; e_t]^T [[P_vv, P_vt B]; [B^T P_tv, B^T P_tt B]]^-1 [e_v; e_t].
@@ -113,6 +114,47 @@ struct TruthTrack {
     return true;
   }
 };
+
+// The observable error of the estimate x with covariance P (the header comment): the robocentric
+// velocity and the tilt against the true v_v and R_o_v (the truth in the filter's o). Both errors
+// are true (-) estimate, the filter's own convention (state.h: true = estimate (+) delta, delta ~
+// N(0, P)); with opposite signs the velocity-tilt cross-covariance would enter with the wrong sign.
+struct ObservableError {
+  Eigen::Vector3d e_v;                 // v_v,true - v_v [m/s]
+  Eigen::Vector3d dtheta;              // Log(R_o_v^T R_o_v,true) [rad]
+  Eigen::Matrix<double, 3, 2> B;       // basis orthogonal to gravity in v
+  Eigen::Matrix<double, 5, 1> e;       // [e_v; B^T dtheta]
+  Eigen::Matrix<double, 5, 5> T;       // its covariance from P
+  double nees = 0.0;                   // e^T T^-1 e, chi^2(5) for a consistent filter
+};
+
+inline ObservableError observable_error(const State& x, const Eigen::MatrixXd& P,
+                                        const Eigen::Vector3d& v_v_true,
+                                        const Eigen::Matrix3d& R_o_v_true) {
+  ObservableError r;
+  const Eigen::Matrix3d R_o_v = x.q_o_v.toRotationMatrix();
+  r.e_v = v_v_true - x.v_v_mps;
+  r.dtheta = math::log(Eigen::Matrix3d(R_o_v.transpose() * R_o_v_true));
+  const Eigen::Vector3d g_v = R_o_v.transpose() * Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d b1 = g_v.cross(Eigen::Vector3d::UnitX());
+  if (b1.norm() < 0.1) b1 = g_v.cross(Eigen::Vector3d::UnitY());
+  b1.normalize();
+  const Eigen::Vector3d b2 = g_v.cross(b1).normalized();
+  r.B << b1, b2;
+  Eigen::Matrix<double, 5, 6> A = Eigen::Matrix<double, 5, 6>::Zero();
+  A.topLeftCorner<3, 3>().setIdentity();
+  A.bottomRightCorner<2, 3>() = r.B.transpose();
+  using I = StateIndex;
+  Eigen::Matrix<double, 6, 6> Pvt;
+  Pvt.topLeftCorner<3, 3>() = P.block<3, 3>(I::kVel, I::kVel);
+  Pvt.topRightCorner<3, 3>() = P.block<3, 3>(I::kVel, I::kAtt);
+  Pvt.bottomLeftCorner<3, 3>() = P.block<3, 3>(I::kAtt, I::kVel);
+  Pvt.bottomRightCorner<3, 3>() = P.block<3, 3>(I::kAtt, I::kAtt);
+  r.T = A * Pvt * A.transpose();
+  r.e << r.e_v, r.B.transpose() * r.dtheta;
+  r.nees = r.e.dot(r.T.ldlt().solve(r.e));
+  return r;
+}
 
 inline double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
@@ -302,33 +344,16 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
     if (view.t_ns - t0_ns > 1'000'000'000) res.min_tracked = std::min(res.min_tracked, rep.tracked);
     // NEES of (v_v, tilt).
     const Eigen::Matrix3d R_v_w = q_w_v.toRotationMatrix().transpose();
-    // Both errors as true (-) estimate, the convention of the filter's error state (state.h:
-    // true = estimate (+) delta, delta ~ N(0, P)); with opposite signs the cross-covariance
-    // P_vt would enter the NEES with the wrong sign.
-    const Eigen::Vector3d e_v = R_v_w * v_w_v - x.v_v_mps;
-    const Eigen::Matrix3d R_o_v_true = R_w_o.transpose() * q_w_v.toRotationMatrix();
-    const Eigen::Vector3d dtheta = math::log(Eigen::Matrix3d(R_o_v.transpose() * R_o_v_true));
-    const Eigen::Vector3d g_v = R_o_v.transpose() * Eigen::Vector3d::UnitZ();
-    Eigen::Vector3d b1 = g_v.cross(Eigen::Vector3d::UnitX());
-    if (b1.norm() < 0.1) b1 = g_v.cross(Eigen::Vector3d::UnitY());
-    b1.normalize();
-    const Eigen::Vector3d b2 = g_v.cross(b1).normalized();
-    Eigen::Matrix<double, 3, 2> B;
-    B << b1, b2;
-    Eigen::Matrix<double, 5, 6> A = Eigen::Matrix<double, 5, 6>::Zero();
-    A.topLeftCorner<3, 3>().setIdentity();
-    A.bottomRightCorner<2, 3>() = B.transpose();
+    const ObservableError oe = observable_error(
+        x, filter.covariance(), R_v_w * v_w_v, R_w_o.transpose() * q_w_v.toRotationMatrix());
+    const Eigen::Vector3d& e_v = oe.e_v;
+    const Eigen::Vector3d& dtheta = oe.dtheta;
+    const Eigen::Matrix<double, 3, 2>& B = oe.B;
+    const Eigen::Matrix<double, 5, 5>& T = oe.T;
+    s.nees = oe.nees;
     using I = StateIndex;
-    Eigen::Matrix<double, 6, 6> Pvt;
     const Eigen::MatrixXd& P = filter.covariance();
-    Pvt.topLeftCorner<3, 3>() = P.block<3, 3>(I::kVel, I::kVel);
-    Pvt.topRightCorner<3, 3>() = P.block<3, 3>(I::kVel, I::kAtt);
-    Pvt.bottomLeftCorner<3, 3>() = P.block<3, 3>(I::kAtt, I::kVel);
-    Pvt.bottomRightCorner<3, 3>() = P.block<3, 3>(I::kAtt, I::kAtt);
-    const Eigen::Matrix<double, 5, 5> T = A * Pvt * A.transpose();
-    Eigen::Matrix<double, 5, 1> e;
-    e << e_v, B.transpose() * dtheta;
-    s.nees = e.dot(T.ldlt().solve(e));
+    const Eigen::Vector3d g_v = R_o_v.transpose() * Eigen::Vector3d::UnitZ();
     nees_sum += s.nees;
     inside += (s.nees >= kChi2Dof5Lower && s.nees <= kChi2Dof5Upper) ? 1 : 0;
     if (verbose && res.frames % print_every == 0) {

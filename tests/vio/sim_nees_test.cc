@@ -5,11 +5,17 @@
 // through ReplaySource and VioFilter with the indoor parameter set; the Monte-Carlo average NEES of
 // the observable state (robocentric velocity and tilt, 5 dof) per frame against its chi^2 bounds.
 // Definitions: sim_flight.h.
+#include <cstdio>
+#include <random>
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
+#include "daemon/vio/state.h"
 #include "daemon/vio/vio_options.h"
 #include "tests/vio/sim_flight.h"
 
@@ -20,6 +26,52 @@ constexpr int kSeeds = 4;
 // A consistent filter has 95 % of the frames inside in expectation; the frames are correlated, so
 // the test allows 10 points below that.
 constexpr double kMinInside = 0.85;
+
+// The NEES's error convention is the filter's: errors drawn from P through the filter's own
+// boxplus (true = estimate (+) delta) give a mean NEES of 5; with the velocity error's sign
+// flipped (estimate - truth, as before session 9) a velocity-tilt correlation inflates it.
+TEST(VioSimNees, ObservableErrorFollowsTheFiltersErrorConvention) {
+  // GIVEN an estimate away from level and a covariance whose velocity is strongly correlated
+  // with the attitude (as the IMU's prediction correlates them)
+  State x;
+  x.q_o_v = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) *
+            Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX());
+  x.v_v_mps = Eigen::Vector3d(0.8, -0.2, 0.1);
+  const int n = StateIndex::dim(0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) M(i, j) = normal(rng);
+  }
+  for (int k = 0; k < 3; ++k) {  // the velocity follows the attitude, plus a fifth of its own
+    M.row(StateIndex::kVel + k) =
+        M.row(StateIndex::kAtt + (k + 1) % 3) + 0.2 * M.row(StateIndex::kVel + k);
+  }
+  Eigen::VectorXd scale = Eigen::VectorXd::Constant(n, 0.01);
+  scale.segment<3>(StateIndex::kVel).setConstant(0.05);
+  const Eigen::MatrixXd S = scale.asDiagonal();
+  const Eigen::MatrixXd P = S * M * M.transpose() * S / n;
+  const Eigen::MatrixXd C = P.llt().matrixL();
+  // WHEN the truth is drawn as estimate (+) delta, delta ~ N(0, P), many times
+  constexpr int kDraws = 4000;
+  double mean = 0.0, mean_flipped = 0.0;
+  for (int d = 0; d < kDraws; ++d) {
+    Eigen::VectorXd xi(n);
+    for (int i = 0; i < n; ++i) xi[i] = normal(rng);
+    const State t = boxplus(x, C * xi);
+    mean += test::observable_error(x, P, t.v_v_mps, t.q_o_v.toRotationMatrix()).nees / kDraws;
+    const Eigen::Vector3d v_flipped = 2.0 * x.v_v_mps - t.v_v_mps;  // estimate - truth
+    mean_flipped +=
+        test::observable_error(x, P, v_flipped, t.q_o_v.toRotationMatrix()).nees / kDraws;
+  }
+  std::printf("mean NEES %.3f (5 dof), with the velocity error's sign flipped %.3f\n", mean,
+              mean_flipped);
+  // THEN the mean NEES is chi^2(5)'s (its standard error here 0.05), the flipped one is not
+  EXPECT_NEAR(mean, 5.0, 0.25);
+  EXPECT_GT(mean_flipped, 7.0);
+}
 
 TEST(VioSimNees, MonteCarloNeesWithinItsBounds) {
   std::vector<std::string> dirs;
