@@ -1,6 +1,7 @@
 # kestreld's estimator (daemon/estimation/estimator.h): start-up and health of VIO + fusion.
 # Every key is optional (these are the defaults but start_camera_depth_m, 0 = off by default,
-# anchor_tilt_from_autopilot, false by default, and vio_tilt_from_autopilot_rad, 0 = off by default);
+# anchor_tilt_from_autopilot, false by default, vio_tilt_from_autopilot_rad, 0 = off by default, and
+# output_pending_poses, false by default);
 # unknown keys are errors.
 static:                      # the VI-sensor IMU must be still before the VIO starts
   window_s: 1.0              # [s] this long
@@ -26,3 +27,6 @@ vio_tilt_from_autopilot_rad: 0.003  # [rad] the autopilot's attitude at the VIO'
                              # indoor hover estimated pitch 0.113 -> 0.053 deg, fan 0.229 -> 0.131;
                              # 0.002 rad: 0.042 / 0.088 but the fan hover's z 7.3 mm; 0.005: 0.073 / 0.185).
                              # Only for a VIO set with initialisation.tilt_from_gravity (indoors).
+output_pending_poses: true   # the fused state handed out already holds a VIO pose later than the newest
+                             # autopilot IMU sample (that sample held to the pose's time), so the
+                             # controller steps on it at once instead of at the next sample (<= 20 ms)

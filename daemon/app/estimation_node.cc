@@ -86,7 +86,7 @@ struct EstimationNode::Impl {
   bool new_pose = false;        // the last odometry returned holds a new VIO pose
   static constexpr std::size_t kReceived = 64;        // about 2 s of frames
   std::deque<std::pair<int64_t, int64_t>> received;   // (exposure, daemon time read), newest last
-  uint64_t poses_applied_out = 0;  // the fusion's applied poses when odometry was last returned
+  int64_t pose_t_out_ns = -1;  // Estimator::output_pose_t_ns when odometry was last returned
   int64_t next_health_ns = 0, next_truth_ns = 0;
   std::optional<flight::Odometry> last_truth;
   double truth_error_m = NAN, truth_yaw_error_deg = NAN;
@@ -267,14 +267,15 @@ std::optional<flight::Odometry> EstimationNode::step(int64_t now_ns, const N1Tel
       moved = m.estimator->add_body_imu(u, t.q_w_b);
     }
   }
-  // A VIO pose applied since the last odometry handed out (at its frame, or when the IMU
-  // reached a waiting one): the state changed without a new IMU sample.
-  const uint64_t applied = m.estimator->poses_applied();
-  m.new_pose = applied != m.poses_applied_out;
+  // A newer VIO pose in the state than in the last odometry handed out (applied at its frame,
+  // or when the IMU reached a waiting one; with output_pending_poses at its frame in any case):
+  // the state changed without a new IMU sample.
+  const int64_t pose_t_ns = m.estimator->output_pose_t_ns();
+  m.new_pose = pose_t_ns != m.pose_t_out_ns;
   if (!moved && !m.new_pose) return std::nullopt;
   const fusion::FusionOutput out = m.estimator->output();
   if (!out.valid) return std::nullopt;
-  m.poses_applied_out = applied;
+  m.pose_t_out_ns = pose_t_ns;
   if (moved) {
     m.compare_with_truth(out);
     m.odometry_due = true;
@@ -309,7 +310,7 @@ std::string EstimationNode::state_name() const {
 }
 
 int64_t EstimationNode::fused_image_stamp_ns() const {
-  return impl_->estimator->last_applied_pose_t_ns();
+  return impl_->estimator->output_pose_t_ns();
 }
 
 bool EstimationNode::last_odometry_has_new_pose() const { return impl_->new_pose; }

@@ -59,8 +59,8 @@ class EstimationNode {
   std::string takeoff_blocker() const;
   /// "waiting_static", "initialising", "tracking", "degraded".
   std::string state_name() const;
-  /// Exposure time of the newest frame whose VIO pose the fused state contains (applied, not
-  /// waiting for the autopilot's IMU); -1 none.
+  /// Exposure time of the newest frame whose VIO pose the fused state handed out contains
+  /// (applied, or waiting for the autopilot's IMU with estimator.yaml output_pending_poses); -1 none.
   int64_t fused_image_stamp_ns() const;
   std::string description() const;
   /// What the safety stage watches (daemon/safety/estimator_health.h): initialised when the

@@ -82,6 +82,7 @@ EstimatorOptions EstimatorOptions::load(config::Reader r) {
   o.anchor_tilt_from_autopilot = r.optional<bool>("anchor_tilt_from_autopilot", o.anchor_tilt_from_autopilot);
   o.vio_tilt_from_autopilot_rad = r.optional<double>(
       "vio_tilt_from_autopilot_rad", o.vio_tilt_from_autopilot_rad, Range::at_least(0.0));
+  o.output_pending_poses = r.optional<bool>("output_pending_poses", o.output_pending_poses);
   o.validate();
   return o;
 }
@@ -100,6 +101,7 @@ void EstimatorOptions::save(config::Writer w) const {
   w.set("start_camera_depth_m", start_camera_depth_m);
   w.set("anchor_tilt_from_autopilot", anchor_tilt_from_autopilot);
   w.set("vio_tilt_from_autopilot_rad", vio_tilt_from_autopilot_rad);
+  w.set("output_pending_poses", output_pending_poses);
   w.set("body_imu_buffer", body_imu_buffer);
 }
 
@@ -298,7 +300,14 @@ EstimatorHealth Estimator::health() const {
 
 fusion::FusionOutput Estimator::output() const {
   if (!fusion_) return fusion::FusionOutput{};
-  return fusion_->output();
+  return options_.output_pending_poses ? fusion_->output_with_pending() : fusion_->output();
+}
+
+int64_t Estimator::output_pose_t_ns() const {
+  if (!fusion_) return -1;
+  const int64_t applied = fusion_->health().last_applied_pose_t_ns;
+  if (!options_.output_pending_poses) return applied;
+  return std::max(applied, fusion_->newest_pending_pose_t_ns());
 }
 
 std::optional<vio::Odometry> Estimator::vio_odometry() const {

@@ -81,6 +81,12 @@ struct EstimatorOptions {
   // bias in flight and its tilt moved by as much against the anchored frame. Only when the VIO's
   // initialisation.tilt_from_gravity is on (the correlation; the indoor set). 0: off.
   double vio_tilt_from_autopilot_rad = 0.0;
+  // The fused state handed out holds the VIO poses that wait for the autopilot's IMU (a pose
+  // later than its newest sample; fusion::Fusion::output_with_pending: the newest state
+  // propagated to the pose with that sample held, then updated), so the controller steps on a
+  // camera pose as soon as it is fused rather than at the next autopilot IMU sample (up to one
+  // 20 ms period later). false: only the poses the filter has applied.
+  bool output_pending_poses = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -95,6 +101,7 @@ struct EstimatorOptions {
 //   start_camera_depth_m: 0.106
 //   anchor_tilt_from_autopilot: true
 //   vio_tilt_from_autopilot_rad: 0.003
+//   output_pending_poses: true
 EstimatorOptions load_estimator_options(const std::string& path);
 EstimatorOptions parse_estimator_options(const std::string& yaml_text,
                                          const std::string& source_name = "<estimator options>");
@@ -146,6 +153,9 @@ class Estimator {
   // newest one (-1 none): a pose waiting for the autopilot's IMU is not in the state yet.
   uint64_t poses_applied() const { return fusion_ ? fusion_->health().poses_applied : 0; }
   int64_t last_applied_pose_t_ns() const { return fusion_ ? fusion_->health().last_applied_pose_t_ns : -1; }
+  // The stamp of the newest pose in output(): the newest applied one, or with
+  // output_pending_poses the newest waiting one (-1: none).
+  int64_t output_pose_t_ns() const;
 
  private:
   bool imu_static() const;

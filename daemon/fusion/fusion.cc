@@ -287,6 +287,23 @@ PoseStatus Fusion::apply(const PoseMeasurement& pose, int64_t t_meas_ns) {
 }
 
 PoseStatus Fusion::update(Entry& e, const PoseMeasurement& pose) {
+  double nis = 0.0;
+  Vec6 r = Vec6::Zero();
+  const PoseStatus status = update_entry(e, pose, &nis, &r);
+  if (status == PoseStatus::kRejectedInvalid) return status;
+  health_.last_innovation = r;
+  health_.last_nis = nis;
+  if (status != PoseStatus::kApplied) return status;
+  ++nis_count_;
+  health_.mean_nis += (nis - health_.mean_nis) / static_cast<double>(nis_count_);
+  const double w =
+      1.0 / static_cast<double>(std::min<uint64_t>(nis_count_, FusionHealth::kRecentNisPoses));
+  health_.recent_nis += w * (nis - health_.recent_nis);
+  return PoseStatus::kApplied;
+}
+
+PoseStatus Fusion::update_entry(Entry& e, const PoseMeasurement& pose, double* nis_out,
+                                Vec6* r_out) const {
   PoseJacobian H;
   const Transform h = predict_pose(e.x, &H);
   const Vec6 r = pose_minus(pose.T_o_v, h);
@@ -298,19 +315,14 @@ PoseStatus Fusion::update(Entry& e, const PoseMeasurement& pose) {
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return PoseStatus::kRejectedInvalid;
   const double nis = r.dot(ldlt.solve(r));
   if (!std::isfinite(nis)) return PoseStatus::kRejectedInvalid;
-  health_.last_innovation = r;
-  health_.last_nis = nis;
+  *nis_out = nis;
+  *r_out = r;
   if (options_.gating_enabled && nis > options_.gate_nis) return PoseStatus::kRejectedGate;
   // K = P H^T S^-1;  x <- x (+) K r;  P <- P - K H P (symmetrised).
   const Eigen::Matrix<double, err::kDim, 6> K = ldlt.solve(PHt.transpose()).transpose();
   e.x = boxplus(e.x, K * r);
   e.P.noalias() -= K * PHt.transpose();
   e.P = 0.5 * (e.P + e.P.transpose()).eval();
-  ++nis_count_;
-  health_.mean_nis += (nis - health_.mean_nis) / static_cast<double>(nis_count_);
-  const double w =
-      1.0 / static_cast<double>(std::min<uint64_t>(nis_count_, FusionHealth::kRecentNisPoses));
-  health_.recent_nis += w * (nis - health_.recent_nis);
   return PoseStatus::kApplied;
 }
 
@@ -393,9 +405,37 @@ void Fusion::initialise(const PoseMeasurement& pose, int64_t t_meas_ns) {
 // Output
 
 FusionOutput Fusion::output() const {
+  if (!initialised_ || buffer_.empty()) return FusionOutput{};
+  return output_of(buffer_.back(), newest_step_s());
+}
+
+double Fusion::newest_step_s() const {
+  if (buffer_.size() < 2) return 0.0;
+  return seconds(buffer_.back().u.t_ns - buffer_[buffer_.size() - 2].u.t_ns);
+}
+
+FusionOutput Fusion::output_with_pending(int64_t* last_pose_t_ns) const {
+  if (last_pose_t_ns != nullptr) *last_pose_t_ns = health_.last_applied_pose_t_ns;
+  if (!initialised_ || buffer_.empty()) return FusionOutput{};
+  if (pending_.empty()) return output();
+  Entry e = buffer_.back();
+  for (const Pending& p : pending_) {
+    ImuSample held = e.u;  // the newest IMU sample, held to the pose's time
+    held.t_ns = p.t_meas_ns;
+    Entry at;
+    propagate_entry(e, held, &at);
+    double nis = 0.0;
+    Vec6 r = Vec6::Zero();
+    if (update_entry(at, p.pose, &nis, &r) != PoseStatus::kApplied) continue;
+    if (!at.x.all_finite() || !at.P.allFinite()) break;
+    e = at;
+    if (last_pose_t_ns != nullptr) *last_pose_t_ns = p.pose.t_ns;
+  }
+  return output_of(e, newest_step_s());
+}
+
+FusionOutput Fusion::output_of(const Entry& e, double step_s) const {
   FusionOutput out;
-  if (!initialised_ || buffer_.empty()) return out;
-  const Entry& e = buffer_.back();
   out.valid = true;
   out.t_ns = e.u.t_ns;
   out.state = e.x;
@@ -419,12 +459,9 @@ FusionOutput Fusion::output() const {
   J.block<3, 3>(0, err::kTheta.offset) = math::hat(out.v_b_mps);
   J.block<3, 3>(3, err::kBg.offset) = -Mat3::Identity();
   out.twist_covariance = J * e.P * J.transpose();
-  if (buffer_.size() >= 2) {
-    const double dt = seconds(e.u.t_ns - buffer_[buffer_.size() - 2].u.t_ns);
-    if (dt > 0.0) {
-      const double sg = options_.imu_noise.gyro_radps_sqrthz;
-      out.twist_covariance.bottomRightCorner<3, 3>().diagonal().array() += sg * sg / dt;
-    }
+  if (step_s > 0.0) {
+    const double sg = options_.imu_noise.gyro_radps_sqrthz;
+    out.twist_covariance.bottomRightCorner<3, 3>().diagonal().array() += sg * sg / step_s;
   }
   return out;
 }

@@ -120,6 +120,13 @@ class Fusion {
   bool initialised() const { return initialised_; }
   // The newest state (valid = false before initialisation).
   FusionOutput output() const;
+  // The newest state with the poses that wait for the IMU already in it, an output predictor:
+  // a copy of the newest state is propagated to each waiting pose's time with the newest IMU
+  // sample held and updated with it (gated as usual; nothing in the filter or its health changes;
+  // the filter applies the poses itself when the IMU gets there). t_ns is then the newest waiting
+  // pose's time. Equal to output() when none waits. last_pose_t_ns: the newest pose in it (-1:
+  // none).
+  FusionOutput output_with_pending(int64_t* last_pose_t_ns = nullptr) const;
   const FusionHealth& health() const { return health_; }
   const FusionOptions& options() const { return options_; }
   // Back to the uninitialised state (counters kept).
@@ -145,6 +152,11 @@ class Fusion {
   PoseStatus apply(const PoseMeasurement& pose, int64_t t_meas_ns);
   // The EKF update of one entry. Returns kApplied or kRejectedGate / kRejectedInvalid.
   PoseStatus update(Entry& e, const PoseMeasurement& pose);
+  // The same without the health's innovation statistics (nis: the pose's NIS when computed).
+  PoseStatus update_entry(Entry& e, const PoseMeasurement& pose, double* nis, Vec6* r) const;
+  // The output of entry e; step_s: the IMU's step, for the gyro's white noise over one step.
+  FusionOutput output_of(const Entry& e, double step_s) const;
+  double newest_step_s() const;  // between the two newest entries (0 with fewer)
   void apply_pending();
   bool pose_valid(const PoseMeasurement& pose) const;
   void note_rejection(PoseStatus s);

@@ -70,7 +70,7 @@ TEST(EstimatorOptions, ParseAndErrors) {
       "static: {window_s: 0.5, block_s: 0.05, gyro_radps: 0.02, accel_mps2: 0.2}\n"
       "health: {min_tracked_features: 5, max_pose_age_s: 0.3, max_recent_nis: 40}\n"
       "initial_p_w_b_m: [1, 2, 0]\nbody_imu_buffer: 50\nanchor_tilt_from_autopilot: true\n"
-      "vio_tilt_from_autopilot_rad: 0.003\n");
+      "vio_tilt_from_autopilot_rad: 0.003\noutput_pending_poses: true\n");
   EXPECT_DOUBLE_EQ(o.static_window_s, 0.5);
   EXPECT_DOUBLE_EQ(o.static_block_s, 0.05);
   EXPECT_EQ(o.min_tracked_features, 5);
@@ -79,7 +79,10 @@ TEST(EstimatorOptions, ParseAndErrors) {
   EXPECT_EQ(o.body_imu_buffer, 50);
   EXPECT_TRUE(o.anchor_tilt_from_autopilot);
   EXPECT_DOUBLE_EQ(o.vio_tilt_from_autopilot_rad, 0.003);
+  EXPECT_TRUE(o.output_pending_poses);
+  EXPECT_FALSE(EstimatorOptions{}.output_pending_poses);
   EXPECT_THROW(parse_estimator_options("static: {windw_s: 1}\n"), config::Error);
+  EXPECT_THROW(parse_estimator_options("output_pending_poses: 3\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("vio_tilt_from_autopilot_rad: -0.1\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("health: {max_pose_age_s: -1}\n"), config::Error);
   EXPECT_THROW(parse_estimator_options("static: {window_s: 0.1, block_s: 0.2}\n"), std::invalid_argument);
@@ -88,6 +91,7 @@ TEST(EstimatorOptions, ParseAndErrors) {
   EXPECT_DOUBLE_EQ(back.static_gyro_radps, o.static_gyro_radps);
   EXPECT_TRUE(back.anchor_tilt_from_autopilot);
   EXPECT_DOUBLE_EQ(back.vio_tilt_from_autopilot_rad, 0.003);
+  EXPECT_TRUE(back.output_pending_poses);
 }
 
 // GIVEN a VI IMU that swings, then stands still

@@ -163,6 +163,57 @@ TEST(FusionSim, DelayedUpdateBeatsApplyingTheMeasurementLate) {
   EXPECT_LT(buffered, 0.7 * late);
 }
 
+TEST(FusionSim, OutputWithPendingHoldsAPoseAheadOfTheImuAtItsOwnTime) {
+  // GIVEN poses handed over 5 ms after their time, mostly later than the newest 50 Hz IMU sample
+  sim::Scenario s = default_scenario();
+  s.duration_s = 30.0;
+  s.pose_latency_s = 0.005;
+  const sim::Run run = sim::make_run(s, 21u);
+  const FusionOptions options = sim::matching_options(s);
+  Fusion f(options);
+  const auto truth_p = [](int64_t t_ns) { return sim::position(1e-9 * (t_ns - 1'000'000'000)); };
+  ASSERT_LT((truth_p(run.truth[100].t_ns) - run.truth[100].x.p_w_b_m).norm(), 1e-12);
+  double sq_predicted = 0.0, sq_newest = 0.0, moved = 0.0;
+  int n = 0;
+  for (const sim::Event& e : run.events) {
+    if (e.kind == sim::Event::Kind::kImu) {
+      f.add_imu(e.imu);
+      continue;
+    }
+    const PoseStatus status = f.add_pose(e.pose);
+    if (status != PoseStatus::kPending || e.pose.t_ns < 6'000'000'000) continue;
+    // WHEN it waits for the IMU, the state handed out with it (and without)
+    const std::size_t pending = f.pending_measurements();
+    const uint64_t applied = f.health().poses_applied;
+    int64_t pose_t_ns = -1;
+    const FusionOutput predicted = f.output_with_pending(&pose_t_ns);
+    const FusionOutput newest = f.output();
+    // THEN it is at the pose's own time, and the filter itself has not moved
+    ASSERT_TRUE(predicted.valid);
+    EXPECT_EQ(pose_t_ns, e.pose.t_ns);
+    EXPECT_EQ(predicted.t_ns, e.pose.t_ns - options.pose_delay_ns());
+    EXPECT_GT(predicted.t_ns, newest.t_ns);
+    EXPECT_EQ(f.pending_measurements(), pending);
+    EXPECT_EQ(f.health().poses_applied, applied);
+    sq_predicted += (predicted.state.p_w_b_m - truth_p(predicted.t_ns)).squaredNorm();
+    sq_newest += (newest.state.p_w_b_m - truth_p(newest.t_ns)).squaredNorm();
+    moved += (predicted.state.p_w_b_m - newest.state.p_w_b_m).norm();
+    ++n;
+  }
+  const double rms_predicted = std::sqrt(sq_predicted / n), rms_newest = std::sqrt(sq_newest / n);
+  std::printf("%d waiting poses: position RMS of the state with them %.4f m (at their time), "
+              "without %.4f m (at the newest IMU sample); mean step %.4f m\n",
+              n, rms_predicted, rms_newest, moved / n);
+  // AND it is as good as the filter's own state (it holds one more pose)
+  EXPECT_GT(n, 400);
+  EXPECT_LT(rms_predicted, 1.05 * rms_newest);
+  EXPECT_GT(moved / n, 1e-3);
+  // And without waiting poses (the IMU runs on 1 s after the last pose) it is output().
+  ASSERT_EQ(f.pending_measurements(), 0u);
+  EXPECT_EQ(f.output_with_pending().state.p_w_b_m, f.output().state.p_w_b_m);
+  EXPECT_EQ(f.output_with_pending().t_ns, f.output().t_ns);
+}
+
 TEST(FusionSim, EstimatesTheSensorExtrinsic) {
   // GIVEN T_b_v estimated in full, started 3.7 cm and 0.03 rad off WHEN fused for 90 s
   // THEN both errors shrink below half of their initial values.
