@@ -36,6 +36,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -590,6 +591,22 @@ inline void print(const char* what, const FlightResult& r) {
       r.distance_m > 0 ? 100.0 * r.final_error_m / r.distance_m : 0.0, r.min_tracked, r.mean_nees,
       r.nees_mean_lower, r.nees_mean_upper, 100.0 * r.nees_inside_fraction, kChi2Dof5Lower,
       kChi2Dof5Upper, r.cpu_ms_per_frame);
+}
+
+// Runs `options` on each folder of `dirs` (printing each run), then the Monte-Carlo NEES over them
+// (printed); the runs are kept in *runs_out when given.
+inline MonteCarloNees run_monte_carlo(const std::vector<std::string>& dirs,
+                                      const VioOptions& options,
+                                      std::vector<FlightResult>* runs_out = nullptr) {
+  std::vector<FlightResult> runs;
+  for (const std::string& dir : dirs) {
+    runs.push_back(run_flight(dir, options));
+    print(dir.c_str(), runs.back());
+  }
+  const MonteCarloNees mc = monte_carlo_nees(runs);
+  print(mc);
+  if (runs_out != nullptr) *runs_out = std::move(runs);
+  return mc;
 }
 
 // The share of frames whose NEES lies inside its per-frame 95 % interval: a consistent filter has

@@ -84,13 +84,7 @@ TEST(VioSimNees, MonteCarloNeesWithinItsBounds) {
   // GIVEN kSeeds seeded exports of the same flight and the indoor parameter set
   const VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
   // WHEN the filter runs over each
-  std::vector<test::FlightResult> runs;
-  for (const std::string& dir : dirs) {
-    runs.push_back(test::run_flight(dir, options));
-    test::print(dir.c_str(), runs.back());
-  }
-  const test::MonteCarloNees mc = test::monte_carlo_nees(runs);
-  test::print(mc);
+  const test::MonteCarloNees mc = test::run_monte_carlo(dirs, options);
   // THEN the average NEES lies within its 95 % bounds over the run
   EXPECT_GE(mc.frames, 300);
   EXPECT_GE(mc.inside_fraction, kMinInside);

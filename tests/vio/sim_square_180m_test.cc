@@ -46,12 +46,7 @@ TEST(VioSimFlight, Square180mMonteCarloNeesWithinItsBounds) {
   const VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
   // WHEN the filter runs over each
   std::vector<test::FlightResult> runs;
-  for (const std::string& dir : dirs) {
-    runs.push_back(test::run_flight(dir, options));
-    test::print(dir.c_str(), runs.back());
-  }
-  const test::MonteCarloNees mc = test::monte_carlo_nees(runs);
-  test::print(mc);
+  const test::MonteCarloNees mc = test::run_monte_carlo(dirs, options, &runs);
   // THEN the average NEES lies within its 95 % bounds over the run, and every run keeps the drift
   EXPECT_GE(mc.frames, 13000);
   EXPECT_GE(mc.inside_fraction, kMinInside);
