@@ -88,6 +88,7 @@ image_update:
   init_depth_from_scene: true
 detection:
   fast_threshold: 5                # FAST corner threshold [intensity]
+  fast_prepass_threshold: 50       # first pass over the image [intensity] (same candidates, faster)
   buckets: 100                     # detection buckets over the image [-]
   start_detection_threshold: 0.8   # detect when fewer than this share of slots is used [-]
   min_absolute_shi_tomasi: 5.0     # minimum multi-scale Shi-Tomasi score [intensity^2]

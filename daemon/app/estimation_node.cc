@@ -87,6 +87,7 @@ struct EstimationNode::Impl {
   static constexpr std::size_t kReceived = 64;        // about 2 s of frames
   std::deque<std::pair<int64_t, int64_t>> received;   // (exposure, daemon time read), newest last
   int64_t pose_t_out_ns = -1;  // Estimator::output_pose_t_ns when odometry was last returned
+  int64_t held_pose_t_ns = -1;  // the newest VIO pose in the odometry last returned
   int64_t next_health_ns = 0, next_truth_ns = 0;
   std::optional<flight::Odometry> last_truth;
   double truth_error_m = NAN, truth_yaw_error_deg = NAN;
@@ -270,12 +271,16 @@ std::optional<flight::Odometry> EstimationNode::step(int64_t now_ns, const N1Tel
   // A newer VIO pose in the state than in the last odometry handed out (applied at its frame,
   // or when the IMU reached a waiting one; with output_pending_poses at its frame in any case):
   // the state changed without a new IMU sample.
+  // The cheap stamp says when to look; the output says which pose it holds (a waiting pose the
+  // output predictor's gate rejects is not in it, so it is no new camera pose).
   const int64_t pose_t_ns = m.estimator->output_pose_t_ns();
-  m.new_pose = pose_t_ns != m.pose_t_out_ns;
-  if (!moved && !m.new_pose) return std::nullopt;
-  const fusion::FusionOutput out = m.estimator->output();
+  if (!moved && pose_t_ns == m.pose_t_out_ns) return std::nullopt;
+  int64_t held_pose_t_ns = -1;
+  const fusion::FusionOutput out = m.estimator->output(&held_pose_t_ns);
   if (!out.valid) return std::nullopt;
   m.pose_t_out_ns = pose_t_ns;
+  m.new_pose = held_pose_t_ns != m.held_pose_t_ns;
+  m.held_pose_t_ns = held_pose_t_ns;
   if (moved) {
     m.compare_with_truth(out);
     m.odometry_due = true;
@@ -309,9 +314,7 @@ std::string EstimationNode::state_name() const {
   return estimation::estimator_state_name(impl_->estimator->state());
 }
 
-int64_t EstimationNode::fused_image_stamp_ns() const {
-  return impl_->estimator->output_pose_t_ns();
-}
+int64_t EstimationNode::fused_image_stamp_ns() const { return impl_->held_pose_t_ns; }
 
 bool EstimationNode::last_odometry_has_new_pose() const { return impl_->new_pose; }
 

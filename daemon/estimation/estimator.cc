@@ -298,9 +298,12 @@ EstimatorHealth Estimator::health() const {
   return h;
 }
 
-fusion::FusionOutput Estimator::output() const {
+fusion::FusionOutput Estimator::output(int64_t* pose_t_ns) const {
+  if (pose_t_ns != nullptr) *pose_t_ns = -1;
   if (!fusion_) return fusion::FusionOutput{};
-  return options_.output_pending_poses ? fusion_->output_with_pending() : fusion_->output();
+  if (options_.output_pending_poses) return fusion_->output_with_pending(pose_t_ns);
+  if (pose_t_ns != nullptr) *pose_t_ns = fusion_->health().last_applied_pose_t_ns;
+  return fusion_->output();
 }
 
 int64_t Estimator::output_pose_t_ns() const {

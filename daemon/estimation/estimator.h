@@ -138,8 +138,9 @@ class Estimator {
   // Why take-off must wait ("" when ready).
   std::string not_ready_reason() const;
   EstimatorHealth health() const;
-  // The fused state (valid = false until the fusion is initialised).
-  fusion::FusionOutput output() const;
+  // The fused state (valid = false until the fusion is initialised); pose_t_ns: the stamp of the
+  // newest VIO pose it holds (-1: none).
+  fusion::FusionOutput output(int64_t* pose_t_ns = nullptr) const;
   // The VIO's pose after its last frame (nothing before it initialised).
   std::optional<vio::Odometry> vio_odometry() const;
   // The VIO body pose in o: T_o_v T_b_v^-1.
@@ -153,8 +154,10 @@ class Estimator {
   // newest one (-1 none): a pose waiting for the autopilot's IMU is not in the state yet.
   uint64_t poses_applied() const { return fusion_ ? fusion_->health().poses_applied : 0; }
   int64_t last_applied_pose_t_ns() const { return fusion_ ? fusion_->health().last_applied_pose_t_ns : -1; }
-  // The stamp of the newest pose in output(): the newest applied one, or with
-  // output_pending_poses the newest waiting one (-1: none).
+  // The stamp of the newest pose output() may hold: the newest applied one, or with
+  // output_pending_poses the newest waiting one (-1: none). Cheap (no prediction): it tells when
+  // to ask for output(); output(&pose_t_ns) tells which pose the state holds (a waiting pose its
+  // gate rejects is not in it).
   int64_t output_pose_t_ns() const;
 
  private:

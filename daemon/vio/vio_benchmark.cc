@@ -10,6 +10,11 @@
 //       kestrel-sim --scenario sim/scenarios/trajectory_gentle.yaml --duration 12
 //         --export-euroc /tmp/gentle      (one line)
 //     (extrinsics and timeshift from its camchain-imucam.yaml); skipped when unset.
+//   BM_VioSimFlight: every frame of a whole simulated flight in $KESTREL_VIO_BENCH_FLIGHT, e.g. the
+//     square (459 s, 13768 frames, ~4.6 min CPU to export, 3.5 GB):
+//       kestrel-sim --scenario sim/scenarios/square_180m.yaml --export-euroc /tmp/square
+//     with the outdoor set (or $KESTREL_VIO_BENCH_FLIGHT_CONFIG); one pass; skipped when unset.
+//     The frames that run the feature detection (features leaving the image) are the tail.
 //   BM_PredictionStep: one IMU prediction with covariance propagation, 25 active landmarks.
 #include <algorithm>
 #include <chrono>
@@ -116,23 +121,32 @@ const Excerpt* simulated() {
   return data.get();
 }
 
-void run_frames(benchmark::State& state, const Excerpt* ex, const VioOptions& options) {
+// Runs the filter over frames 0 .. count-1 (image(k) gives frame k; it is called outside the
+// timed region) with the IMU samples up to each frame's time; counters: median, 99th percentile and
+// maximum time per frame [ms] after the first two (initialisation), mean tracked features, the
+// share of frames that ran the feature detection, features added per frame, update iterations.
+template <typename ImageAt>
+void run_frames(benchmark::State& state, const Excerpt& ex, size_t count, const VioOptions& options,
+                ImageAt&& image) {
   std::vector<double> frame_ms;
   double tracked_sum = 0.0;
-  int tracked_frames = 0;
+  double iterations_sum = 0.0;
+  int added_sum = 0;
+  int detection_frames = 0;
+  int timed_frames = 0;
   for (auto _ : state) {
-    VioFilter filter(options, ex->intrinsics);
-    filter.set_extrinsics(Eigen::Quaterniond(Eigen::Matrix3d(ex->T_b_c.topLeftCorner<3, 3>())),
-                          ex->T_b_c.topRightCorner<3, 1>());
+    VioFilter filter(options, ex.intrinsics);
+    filter.set_extrinsics(Eigen::Quaterniond(Eigen::Matrix3d(ex.T_b_c.topLeftCorner<3, 3>())),
+                          ex.T_b_c.topRightCorner<3, 1>());
     size_t next_imu = 0;
-    for (size_t k = 0; k < ex->entries.size(); ++k) {
-      const int64_t t = ex->entries[k].t_ns + ex->timeshift_ns;
+    for (size_t k = 0; k < count; ++k) {
+      const int64_t t = ex.entries[k].t_ns + ex.timeshift_ns;
+      const dataset::Mono8Image& im = image(k);
       const auto start = std::chrono::steady_clock::now();
-      while (next_imu < ex->imu.size() && ex->imu[next_imu].t_ns <= t + 5'000'000) {
-        const auto& s = ex->imu[next_imu++];
+      while (next_imu < ex.imu.size() && ex.imu[next_imu].t_ns <= t + 5'000'000) {
+        const auto& s = ex.imu[next_imu++];
         filter.add_imu({s.t_ns, s.gyro_radps, s.accel_mps2});
       }
-      const dataset::Mono8Image& im = ex->images[k];
       const FrameReport rep =
           filter.add_image({t, im.width_px, im.height_px, im.stride_bytes, im.pixels.data()});
       const auto stop = std::chrono::steady_clock::now();
@@ -140,19 +154,32 @@ void run_frames(benchmark::State& state, const Excerpt* ex, const VioOptions& op
       if (k >= 2) {  // after initialisation
         frame_ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
         tracked_sum += rep.tracked;
-        ++tracked_frames;
+        iterations_sum += rep.iterations;
+        added_sum += rep.added;
+        detection_frames += rep.detected ? 1 : 0;
+        ++timed_frames;
       }
     }
   }
   std::sort(frame_ms.begin(), frame_ms.end());
   if (!frame_ms.empty()) {
+    const double n = static_cast<double>(std::max(1, timed_frames));
     state.counters["median_ms"] = frame_ms[frame_ms.size() / 2];
     state.counters["p99_ms"] = frame_ms[std::min(frame_ms.size() - 1, frame_ms.size() * 99 / 100)];
-    state.counters["features"] = tracked_sum / std::max(1, tracked_frames);
+    state.counters["max_ms"] = frame_ms.back();
+    state.counters["features"] = tracked_sum / n;
+    state.counters["detect_share"] = detection_frames / n;
+    state.counters["added_per_frame"] = added_sum / n;
+    state.counters["iterations"] = iterations_sum / n;
   }
-  state.counters["frames"] = static_cast<double>(ex->entries.size());
-  state.counters["width_px"] = ex->intrinsics.width_px;
-  state.counters["height_px"] = ex->intrinsics.height_px;
+  state.counters["frames"] = static_cast<double>(count);
+  state.counters["width_px"] = ex.intrinsics.width_px;
+  state.counters["height_px"] = ex.intrinsics.height_px;
+}
+
+void run_frames(benchmark::State& state, const Excerpt* ex, const VioOptions& options) {
+  run_frames(state, *ex, ex->entries.size(), options,
+             [ex](size_t k) -> const dataset::Mono8Image& { return ex->images[k]; });
 }
 
 void BM_VioEurocFrame(benchmark::State& state) {
@@ -184,6 +211,37 @@ void BM_VioSimFrame(benchmark::State& state) {
   run_frames(state, ex, load_vio_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml"));
 }
 BENCHMARK(BM_VioSimFrame)->Unit(benchmark::kMillisecond);
+
+// A whole simulated flight ($KESTREL_VIO_BENCH_FLIGHT), every frame, images read from disk one at
+// a time outside the timed region, with the parameter set $KESTREL_VIO_BENCH_FLIGHT_CONFIG
+// (default config/vio_outdoor.yaml, the square's). The frames of a moving flight, where features
+// leave the image and detection runs, unlike the excerpts above (see the file comment).
+void BM_VioSimFlight(benchmark::State& state) {
+  const char* dir = std::getenv("KESTREL_VIO_BENCH_FLIGHT");
+  if (dir == nullptr || !std::filesystem::exists(std::string(dir) + "/camchain-imucam.yaml")) {
+    state.SkipWithError("KESTREL_VIO_BENCH_FLIGHT unset or not an export (see the file comment)");
+    return;
+  }
+  const char* config = std::getenv("KESTREL_VIO_BENCH_FLIGHT_CONFIG");
+  const VioOptions options = load_vio_options(
+      config != nullptr ? std::string(config) : KESTREL_SOURCE_DIR "/config/vio_outdoor.yaml");
+  Excerpt ex;
+  const dataset::AslReader reader = dataset::AslReader::open(dir);
+  const calib::ImportedCameras cams =
+      calib::import_kalibr_camchain(std::string(dir) + "/camchain-imucam.yaml");
+  ex.intrinsics = cams.cameras.at(0).intrinsics;
+  ex.T_b_c = cams.cameras.at(0).T_c_v.inverse().matrix();
+  ex.timeshift_ns = std::llround(cams.cameras.at(0).timeshift_cam_imu_s * 1e9);
+  ex.entries = reader.camera(0).images;
+  ex.imu = reader.imu();
+  dataset::Mono8Image current;
+  run_frames(state, ex, ex.entries.size(), options,
+             [&](size_t k) -> const dataset::Mono8Image& {
+               current = reader.load_image(0, ex.entries[k]);
+               return current;
+             });
+}
+BENCHMARK(BM_VioSimFlight)->Unit(benchmark::kSecond)->Iterations(1);
 
 void BM_PredictionStep(benchmark::State& state) {
   const int slots = 25;

@@ -553,13 +553,10 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
   const int active = active_count();
   if (active >= options_.start_detection_threshold * options_.max_features) return;
   const int wanted = options_.max_features - active;
+  report->detected = true;
 
-  // FAST candidates on level 0.
   const cv::Mat im(image.height_px, image.width_px, CV_8UC1, const_cast<uint8_t*>(image.pixels),
                    static_cast<size_t>(image.stride_bytes));
-  std::vector<cv::KeyPoint> corners;
-  cv::FAST(im, corners, options_.fast_threshold, /*nonmaxSuppression=*/true);
-
   // Current features' pixels.
   std::vector<Vec2> existing;
   for (int i = 0; i < x_.slots(); ++i) {
@@ -568,25 +565,67 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
       existing.push_back(uv);
     }
   }
-  // Bucketing: a grid of about detection_buckets cells; the strongest FAST corner per cell.
-  const double aspect = static_cast<double>(image.width_px) / image.height_px;
+  // Bucketing: a grid of about detection_buckets cells; per cell the strongest FAST corner (level
+  // 0, non-maximum suppressed, threshold fast_threshold) that is not within min_feature_distance
+  // of a feature and whose patch fits on every level ("eligible"). Pixel u is in column
+  // floor(u gx / W) (the last one clamped), rows alike.
+  const int W = image.width_px, H = image.height_px;
+  const double aspect = static_cast<double>(W) / H;
   const int gx =
       std::max(1, static_cast<int>(std::round(std::sqrt(options_.detection_buckets * aspect))));
   const int gy = std::max(1, options_.detection_buckets / gx);
+  std::vector<cv::KeyPoint> corners;
   std::vector<int> best(static_cast<size_t>(gx) * gy, -1);
   const double min_d2 = options_.min_feature_distance_px * options_.min_feature_distance_px;
-  for (int c = 0; c < static_cast<int>(corners.size()); ++c) {
+  const auto consider = [&](int c) {
     const Vec2 uv(corners[c].pt.x, corners[c].pt.y);
     bool near = false;
     for (const Vec2& e : existing) near = near || (e - uv).squaredNorm() < min_d2;
-    if (near) continue;
+    if (near) return;
     if (!patch_in_image(pyramid_, uv, options_.patch_size_px, 0, options_.pyramid_levels - 1)) {
-      continue;
+      return;
     }
-    const int bx = std::min(gx - 1, static_cast<int>(uv.x() * gx / image.width_px));
-    const int by = std::min(gy - 1, static_cast<int>(uv.y() * gy / image.height_px));
+    const int bx = std::min(gx - 1, static_cast<int>(uv.x() * gx / W));
+    const int by = std::min(gy - 1, static_cast<int>(uv.y() * gy / H));
     int& b = best[static_cast<size_t>(by) * gx + bx];
     if (b < 0 || corners[c].response > corners[b].response) b = c;
+  };
+  // Two passes with the result of one (vio_options.h, fast_prepass_threshold): the whole image at
+  // the higher threshold, then only the cells left without an eligible corner at fast_threshold.
+  // A cell's winner at fast_threshold scores at least the pre-pass threshold when the pre-pass
+  // found an eligible corner there, and a corner under that score can neither win nor suppress
+  // it, so the pre-pass finds the same winner; cells run again get a 4-pixel margin (3 for the
+  // FAST circle, 1 for the suppression's neighbours), so their corners and scores are those of
+  // the whole image. Among equal scores the first in raster order wins, in both.
+  const int first_threshold = std::max(options_.fast_threshold, options_.fast_prepass_threshold);
+  cv::FAST(im, corners, first_threshold, /*nonmaxSuppression=*/true);
+  for (int c = 0; c < static_cast<int>(corners.size()); ++c) consider(c);
+  if (first_threshold > options_.fast_threshold) {
+    constexpr int kMargin_px = 4;
+    std::vector<cv::KeyPoint> cell_corners;
+    for (int by = 0; by < gy; ++by) {
+      for (int bx = 0; bx < gx; ++bx) {
+        if (best[static_cast<size_t>(by) * gx + bx] >= 0) continue;
+        // Pixels of the cell: ceil(bx W / gx) <= u < ceil((bx + 1) W / gx), the last to W.
+        const int x0 = (bx * W + gx - 1) / gx;
+        const int x1 = bx + 1 == gx ? W : ((bx + 1) * W + gx - 1) / gx;
+        const int y0 = (by * H + gy - 1) / gy;
+        const int y1 = by + 1 == gy ? H : ((by + 1) * H + gy - 1) / gy;
+        if (x1 <= x0 || y1 <= y0) continue;
+        const cv::Rect roi(cv::Point(std::max(0, x0 - kMargin_px), std::max(0, y0 - kMargin_px)),
+                           cv::Point(std::min(W, x1 + kMargin_px), std::min(H, y1 + kMargin_px)));
+        cell_corners.clear();
+        cv::FAST(im(roi), cell_corners, options_.fast_threshold, /*nonmaxSuppression=*/true);
+        for (cv::KeyPoint kp : cell_corners) {
+          kp.pt.x += static_cast<float>(roi.x);
+          kp.pt.y += static_cast<float>(roi.y);
+          const int u = static_cast<int>(kp.pt.x), v = static_cast<int>(kp.pt.y);
+          if (u < x0 || u >= x1 || v < y0 || v >= y1) continue;
+          corners.push_back(kp);
+          consider(static_cast<int>(corners.size()) - 1);
+        }
+      }
+    }
   }
   struct Candidate {
     Vec2 uv;

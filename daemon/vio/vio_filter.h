@@ -90,6 +90,7 @@ struct FrameReport {
   int tracked = 0;   // passed the gate and were used in the update
   int outliers = 0;  // failed the Mahalanobis gate or the patch error check
   int lost = 0;      // predicted outside the image / could not be aligned
+  bool detected = false;  // the feature detection ran (too few slots in use)
   int added = 0;
   int removed = 0;
   int patches_refreshed = 0;  // options.patch_update_min_time_s

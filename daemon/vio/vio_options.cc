@@ -68,6 +68,8 @@ void VioOptions::validate() const {
           "must be > 0");
   require(fast_threshold >= 1 && fast_threshold <= 255, "detection.fast_threshold",
           "must be in 1..255");
+  require(fast_prepass_threshold >= 0 && fast_prepass_threshold <= 255,
+          "detection.fast_prepass_threshold", "must be in 0..255");
   require(detection_buckets >= 1, "detection.buckets", "must be >= 1");
   require(start_detection_threshold > 0.0 && start_detection_threshold <= 1.0,
           "detection.start_detection_threshold", "must be in (0, 1]");
@@ -167,6 +169,8 @@ VioOptions VioOptions::load(config::Reader r) {
   {
     config::Reader d = r.optional_child("detection");
     o.fast_threshold = d.optional<int>("fast_threshold", o.fast_threshold, Range{1, 255});
+    o.fast_prepass_threshold =
+        d.optional<int>("fast_prepass_threshold", o.fast_prepass_threshold, Range{0, 255});
     o.detection_buckets = d.optional<int>("buckets", o.detection_buckets, Range{1, 10000});
     o.start_detection_threshold = d.optional<double>(
         "start_detection_threshold", o.start_detection_threshold, Range{0.0, 1.0, true, false});
@@ -286,6 +290,7 @@ void VioOptions::save(config::Writer w) const {
   u.set("init_bearing_var_rad2", init_bearing_var_rad2);
   config::Writer d = w.child("detection");
   d.set("fast_threshold", fast_threshold);
+  d.set("fast_prepass_threshold", fast_prepass_threshold);
   d.set("buckets", detection_buckets);
   d.set("start_detection_threshold", start_detection_threshold);
   d.set("min_absolute_shi_tomasi", min_absolute_shi_tomasi);

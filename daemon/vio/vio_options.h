@@ -25,7 +25,7 @@
 //                  init_inverse_distance_per_m, init_inverse_distance_rel_var,
 //                  init_depth_from_scene,
 //                  init_bearing_var_rad2}
-//   detection: {fast_threshold, buckets, start_detection_threshold, min_absolute_shi_tomasi,
+//   detection: {fast_threshold, fast_prepass_threshold, buckets, start_detection_threshold, min_absolute_shi_tomasi,
 //               min_relative_shi_tomasi, score_detection_exponent, penalty_distance_px,
 //               zero_distance_penalty, min_feature_distance_px, tracking_upper_bound,
 //               tracking_lower_bound, min_tracked_and_free, removal_factor,
@@ -124,6 +124,12 @@ struct VioOptions {
 
   // Feature detection and management (ImgUpdate).
   int fast_threshold = 5;                   // fastDetectionThreshold [intensity]
+  // The detection's first pass over the whole image runs FAST at this threshold [intensity], and
+  // only the buckets it leaves without a candidate run again at fast_threshold: the same
+  // candidates as one pass at fast_threshold (vio_filter.cc says why), in a fraction of the time
+  // on a noisy image (the simulated ZR300's at threshold 5: ~20,000 corners after the
+  // non-maximum suppression for ~100 buckets, 5 ms). <= fast_threshold: one pass.
+  int fast_prepass_threshold = 50;
   int detection_buckets = 100;              // nDetectionBuckets
   double start_detection_threshold = 0.8;   // startDetectionTh: detect when tracked < 0.8 max
   double min_absolute_shi_tomasi = 5.0;     // minAbsoluteSTScore

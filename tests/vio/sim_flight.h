@@ -83,6 +83,8 @@ struct FlightResult {
   double nees_mean_lower = 0.0, nees_mean_upper = 0.0;  // bounds for mean_nees
   double duration_s = 0.0;
   double cpu_ms_per_frame = 0.0;
+  int detection_frames = 0;  // frames that ran the feature detection
+  int features_added = 0;
 };
 
 // Ground truth T_w_v at t (linear in position, slerp in rotation between rows).
@@ -273,6 +275,8 @@ inline FlightResult run_flight(const std::string& dir, VioOptions options,
     const std::clock_t c0 = std::clock();
     const FrameReport rep = filter.add_image(view);
     cpu_s += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    res.detection_frames += rep.detected ? 1 : 0;
+    res.features_added += rep.added;
     if (!rep.initialised) continue;
     Eigen::Vector3d p_w_v, v_w_v;
     Eigen::Quaterniond q_w_v;

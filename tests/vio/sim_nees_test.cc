@@ -92,5 +92,28 @@ TEST(VioSimNees, MonteCarloNeesWithinItsBounds) {
   EXPECT_LE(mc.mean_anees, mc.upper);
 }
 
+// The detection's FAST pre-pass (detection.fast_prepass_threshold) only saves time: over a whole
+// flight, with features leaving the image and detections among the remaining ones, the estimate
+// is bit for bit that of one pass at fast_threshold.
+TEST(VioSimDetection, PrepassLeavesTheFlightBitForBitUnchanged) {
+  const std::string dir = test::sim_dir(KESTREL_VIO_SIM_DIR, "gentle_seed1");
+  if (!test::exported(dir)) GTEST_SKIP() << dir << " not exported (ctest runs the export fixture)";
+  VioOptions options = test::sim_options(KESTREL_SOURCE_DIR "/config/vio_indoor.yaml");
+  ASSERT_GT(options.fast_prepass_threshold, options.fast_threshold);
+  const test::FlightResult two_pass = test::run_flight(dir, options);
+  options.fast_prepass_threshold = options.fast_threshold;
+  const test::FlightResult one_pass = test::run_flight(dir, options);
+  ASSERT_EQ(two_pass.samples.size(), one_pass.samples.size());
+  ASSERT_GE(one_pass.detection_frames, 3);  // the first frame and later ones among features
+  EXPECT_EQ(two_pass.detection_frames, one_pass.detection_frames);
+  EXPECT_EQ(two_pass.features_added, one_pass.features_added);
+  for (size_t k = 0; k < one_pass.samples.size(); ++k) {
+    ASSERT_EQ(two_pass.samples[k].p_w_v_est, one_pass.samples[k].p_w_v_est) << "frame " << k;
+    ASSERT_EQ(two_pass.samples[k].nees, one_pass.samples[k].nees) << "frame " << k;
+  }
+  std::printf("gentle_seed1: %d frames, %d detections adding %d features: identical\n",
+              one_pass.frames, one_pass.detection_frames, one_pass.features_added);
+}
+
 }  // namespace
 }  // namespace kestrel::vio

@@ -1,6 +1,7 @@
 // Initialisation from the IMU, static detection and zero-velocity updates, outlier rejection,
 // removal and replacement of features, feature detection (seeded synthetic scenes,
 // GIVEN/WHEN/THEN), and the VI-sensor input adapter.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -442,6 +443,41 @@ TEST(VioDetection, NewFeaturesAreSpreadAndApart) {
   for (size_t a = 0; a < uv.size(); ++a)
     for (size_t b = a + 1; b < uv.size(); ++b)
       EXPECT_GE((uv[a] - uv[b]).norm(), f.options().min_feature_distance_px);
+}
+
+// GIVEN a textured scene with sensor noise (sd 2 grey levels, as the simulated ZR300's)
+// WHEN the first frame detects its features with a FAST pre-pass at a higher threshold (20, 50,
+//      and 255, where the pre-pass finds nothing and every bucket runs again on its own window)
+// THEN the features, their pixels and the covariance are those of one pass at fast_threshold
+TEST(VioDetection, PrepassGivesTheFeaturesOfOnePass) {
+  StillScene s;
+  std::vector<uint8_t> img = s.renderer.render(s.plane, s.q_o_v, s.p_o_v);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> grey(0.0, 2.0);
+  for (uint8_t& p : img) p = static_cast<uint8_t>(std::clamp(std::lround(p + grey(rng)), 0L, 255L));
+  const auto detect = [&](int prepass) {
+    VioOptions o;
+    o.fast_prepass_threshold = prepass;
+    auto f = std::make_unique<VioFilter>(o, s.cam);
+    StillScene imu;  // the same seeded IMU for every run
+    imu.feed_imu(f.get(), 200'000'000);
+    const FrameReport rep =
+        f->add_image({200'000'000, s.cam.width_px, s.cam.height_px, s.cam.width_px, img.data()});
+    EXPECT_TRUE(rep.detected);
+    EXPECT_GE(rep.added, 20) << "prepass " << prepass;
+    return f;
+  };
+  const auto one_pass = detect(VioOptions{}.fast_threshold);
+  for (int prepass : {20, 50, 255}) {
+    const auto two_pass = detect(prepass);
+    ASSERT_EQ(two_pass->landmarks().size(), one_pass->landmarks().size()) << "prepass " << prepass;
+    for (int i = 0; i < one_pass->state().slots(); ++i) {
+      EXPECT_EQ(two_pass->tracks()[i].last_uv_px, one_pass->tracks()[i].last_uv_px)
+          << "prepass " << prepass << " slot " << i;
+      EXPECT_EQ(two_pass->tracks()[i].shi_tomasi, one_pass->tracks()[i].shi_tomasi);
+    }
+    EXPECT_EQ(two_pass->covariance(), one_pass->covariance()) << "prepass " << prepass;
+  }
 }
 
 TEST(VioInput, AdaptsTheViSensorTypes) {

@@ -139,9 +139,11 @@ TEST(VioOptions, YamlRoundTrip) {
   o.estimate_extrinsics = true;
   o.process_noise.accel_m2ps3 = Vec3(1e-3, 2e-3, 3e-3);
   o.start_level = 3;
+  o.fast_prepass_threshold = 33;
   const VioOptions r = parse_vio_options(o.to_yaml());
   EXPECT_EQ(r.to_yaml(), o.to_yaml());
   EXPECT_EQ(r.max_features, 30);
+  EXPECT_EQ(r.fast_prepass_threshold, 33);
   EXPECT_TRUE(r.estimate_extrinsics);
   EXPECT_EQ(r.process_noise.accel_m2ps3, o.process_noise.accel_m2ps3);
   EXPECT_NEAR(r.q_v_c.angularDistance(o.q_v_c), 0.0, 1e-15);
@@ -165,6 +167,7 @@ TEST(VioOptions, ErrorsNameFileLineAndKey) {
   // Cross-field: start below end.
   EXPECT_THROW(parse_vio_options("image_update: {start_level: 0, end_level: 1}\n"), config::Error);
   EXPECT_THROW(parse_vio_options("patch_size_px: 7\n"), config::Error);
+  EXPECT_THROW(parse_vio_options("detection: {fast_prepass_threshold: 256}\n"), config::Error);
 }
 
 // The committed parameter sets (config/vio_indoor.yaml, config/vio_outdoor.yaml) load and list
