@@ -91,6 +91,14 @@ constexpr std::array kDefinitions = {
                "distortion_model\nfloat64[] d\n"
                "float64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\n"
                "sensor_msgs/RegionOfInterest roi\n"},
+    Definition{"sensor_msgs/PointField",
+               "uint8 INT8=1\nuint8 UINT8=2\nuint8 INT16=3\nuint8 UINT16=4\nuint8 INT32=5\n"
+               "uint8 UINT32=6\nuint8 FLOAT32=7\nuint8 FLOAT64=8\nstring name\nuint32 offset\n"
+               "uint8 datatype\nuint32 count\n"},
+    Definition{"sensor_msgs/PointCloud2",
+               "std_msgs/Header header\nuint32 height\nuint32 width\nsensor_msgs/PointField[] "
+               "fields\nbool is_bigendian\nuint32 point_step\nuint32 row_step\nuint8[] data\n"
+               "bool is_dense\n"},
     Definition{"diagnostic_msgs/KeyValue", "string key\nstring value\n"},
     Definition{"diagnostic_msgs/DiagnosticStatus",
                "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\nbyte level\nstring "

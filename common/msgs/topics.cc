@@ -44,6 +44,8 @@ constexpr std::array kTopics = {
               kDefault, "kestreld"},
     TopicInfo{topics::kVioOdometry, "nav_msgs/msg/Odometry", "nav_msgs::msg::dds_::Odometry_",
               kSensorData, "kestreld"},
+    TopicInfo{topics::kVioLandmarks, "sensor_msgs/msg/PointCloud2",
+              "sensor_msgs::msg::dds_::PointCloud2_", kSensorData, "kestreld"},
     TopicInfo{topics::kEstimatorHealth, "kestrel_msgs/msg/EstimatorHealth",
               "kestrel_msgs::msg::dds_::EstimatorHealth_", kLatched, "kestreld"},
     TopicInfo{topics::kGroundTruth, "nav_msgs/msg/Odometry", "nav_msgs::msg::dds_::Odometry_",

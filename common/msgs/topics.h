@@ -66,6 +66,11 @@ inline constexpr std::string_view kControlReference = "control/reference";
 // base_link); the VIO's own pose at the camera rate (nav_msgs/Odometry of the body in the VIO
 // frame o, expressed in w through the anchor T_w_o, child frame base_link_vio).
 inline constexpr std::string_view kVioOdometry = "vio/odometry";
+// sensor_msgs/PointCloud2 at the camera rate: the VIO's landmarks (frame world, through T_w_o),
+// one point per active landmark with fields x, y, z (float32, m), distance_sigma_m (float32: the
+// landmark's distance sigma along its bearing), id (uint32, stable over the landmark's life),
+// tracked_frames (uint32), tracked (uint8: used in the last update). Foxglove draws it in 3D.
+inline constexpr std::string_view kVioLandmarks = "vio/landmarks";
 // kestrel_msgs/EstimatorHealth, ~2 Hz, latched: VIO features, fusion NIS, estimate vs truth.
 inline constexpr std::string_view kEstimatorHealth = "kestrel/estimator";
 // nav_msgs/Odometry, 50 Hz: the SIMULATOR'S TRUE STATE (child frame base_link_sim_ground_truth),

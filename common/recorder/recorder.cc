@@ -41,7 +41,7 @@ const auto kTypes =
                msgs::WrenchStamped, msgs::TwistStamped, msgs::PointStamped, msgs::Vector3Stamped,
                msgs::PoseWithCovarianceStamped, msgs::TransformStamped, msgs::CameraInfo,
                msgs::String, msgs::ViSensorStatus, msgs::EstimatorHealth, msgs::MissionChunk,
-               msgs::MissionProgress, msgs::N1Setpoint>();
+               msgs::MissionProgress, msgs::N1Setpoint, msgs::PointCloud2>();
 
 std::string host_name() {
   std::array<char, 256> buf{};

@@ -1,7 +1,10 @@
 #include "daemon/app/estimation_node.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <deque>
 #include <cstdio>
 #include <ctime>
@@ -69,6 +72,8 @@ struct EstimationNode::Impl {
                      msgs::QosProfile::kSensorData),
         health_writer(p, dds::topic_name(veh, msgs::topics::kEstimatorHealth),
                       msgs::QosProfile::kLatched),
+        landmarks_writer(p, dds::topic_name(veh, msgs::topics::kVioLandmarks),
+                         msgs::QosProfile::kSensorData),
         frame_cpu(kWindow) {}
 
   EstimationArgs args;
@@ -79,6 +84,7 @@ struct EstimationNode::Impl {
   uint64_t telemetry_sequence = 0;
   dds::Writer<msgs::Odometry> odometry_writer, vio_writer, truth_writer;
   dds::Writer<msgs::EstimatorHealth> health_writer;
+  dds::Writer<msgs::PointCloud2> landmarks_writer;
   flight::LatencyWindow frame_cpu;           // VIO CPU per frame [ns]
   std::deque<double> truth_error_sq_m2;      // squared position errors, the last kWindow
   double truth_error_sq_sum_m2 = 0.0;
@@ -161,6 +167,66 @@ struct EstimationNode::Impl {
     // The VIO's covariance of the pose of v in o (p in o, attitude right perturbation of v).
     set_covariance(m->pose.covariance, od->pose_cov);
     vio_writer.write(*m, od->t_ns);
+  }
+
+  // The VIO's active landmarks as a point cloud in w (topics.h, kVioLandmarks: the fields).
+  void publish_landmarks() {
+    const auto od = estimator->vio_odometry();
+    if (!od) return;
+    const std::vector<vio::LandmarkOutput> landmarks = estimator->vio().landmarks();
+    struct Field {
+      const char* name;
+      uint32_t offset;
+      uint8_t datatype;
+    };
+    constexpr uint8_t kFloat32 = sensor_msgs_msg_dds__PointField_Constants_FLOAT32;
+    constexpr uint8_t kUint32 = sensor_msgs_msg_dds__PointField_Constants_UINT32;
+    constexpr uint8_t kUint8 = sensor_msgs_msg_dds__PointField_Constants_UINT8;
+    constexpr std::array<Field, 7> kFields = {{{"x", 0, kFloat32},
+                                               {"y", 4, kFloat32},
+                                               {"z", 8, kFloat32},
+                                               {"distance_sigma_m", 12, kFloat32},
+                                               {"id", 16, kUint32},
+                                               {"tracked_frames", 20, kUint32},
+                                               {"tracked", 24, kUint8}}};
+    constexpr uint32_t kPointStep = 28;  // 25 bytes of fields, padded to 4
+    dds::Sample<msgs::PointCloud2> m;
+    set_header(m->header, od->t_ns, "world");
+    m->height = 1;
+    m->width = static_cast<uint32_t>(landmarks.size());
+    auto fields = dds::alloc_sequence(m->fields, static_cast<uint32_t>(kFields.size()));
+    for (size_t i = 0; i < kFields.size(); ++i) {
+      dds::set_string(fields[i].name, kFields[i].name);
+      fields[i].offset = kFields[i].offset;
+      fields[i].datatype = kFields[i].datatype;
+      fields[i].count = 1;
+    }
+    m->is_bigendian = false;
+    m->point_step = kPointStep;
+    m->row_step = kPointStep * m->width;
+    m->is_dense = true;
+    auto data = dds::alloc_sequence(m->data, m->row_step);
+    const estimation::Transform& T_w_o = estimator->T_w_o();
+    for (size_t k = 0; k < landmarks.size(); ++k) {
+      const vio::LandmarkOutput& l = landmarks[k];
+      const Eigen::Vector3d p_w = T_w_o * l.p_o_m;
+      // distance d = 1 / rho: sigma_d = sigma_rho / rho^2 (first order).
+      const double rho = l.inverse_distance_per_m;
+      const float sigma_d =
+          rho > 0.0 ? static_cast<float>(std::sqrt(std::max(0.0, l.inverse_distance_var)) / (rho * rho))
+                    : std::numeric_limits<float>::infinity();
+      const float xyz[4] = {static_cast<float>(p_w.x()), static_cast<float>(p_w.y()),
+                            static_cast<float>(p_w.z()), sigma_d};
+      const uint32_t counts[2] = {static_cast<uint32_t>(std::max<int64_t>(0, l.id)),
+                                  static_cast<uint32_t>(std::max(0, l.tracked_frames))};
+      uint8_t* point = data.data() + k * kPointStep;
+      std::memset(point, 0, kPointStep);
+      std::memcpy(point, xyz, sizeof(xyz));
+      std::memcpy(point + 16, counts, sizeof(counts));
+      point[24] = l.tracked ? 1 : 0;
+      if (!p_w.allFinite()) m->is_dense = false;
+    }
+    landmarks_writer.write(*m, od->t_ns);
   }
 
   void publish_truth(int64_t now_ns) {
@@ -303,6 +369,7 @@ void EstimationNode::publish(int64_t now_ns) {
   if (m.vio_due) {
     m.vio_due = false;
     m.publish_vio();
+    m.publish_landmarks();
   }
   m.publish_truth(now_ns);
   m.publish_health(now_ns);

@@ -75,7 +75,7 @@ std::vector<std::pair<std::string, const dds_topic_descriptor_t*>> all_types() {
                    msgs::TwistWithCovariance, msgs::Wrench, msgs::WrenchStamped, msgs::Transform,
                    msgs::TransformStamped, msgs::Odometry, msgs::Path, msgs::Imu,
                    msgs::BatteryState, msgs::Image, msgs::CompressedImage, msgs::RegionOfInterest,
-                   msgs::CameraInfo, msgs::KeyValue, msgs::DiagnosticStatus, msgs::DiagnosticArray,
+                   msgs::CameraInfo, msgs::PointField, msgs::PointCloud2, msgs::KeyValue, msgs::DiagnosticStatus, msgs::DiagnosticArray,
                    msgs::VehicleStatus, msgs::LinkHealth, msgs::AutopilotState, msgs::Command,
                    msgs::CommandAck, msgs::ViSensorStatus, msgs::EstimatorHealth,
                    msgs::CommandAuth, msgs::MissionChunk, msgs::MissionProgress,

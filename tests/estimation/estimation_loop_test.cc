@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -36,6 +38,9 @@ constexpr double kHoverEstimateRms_m = 0.05;
 constexpr double kHoverControlRms_m = 0.06;
 constexpr double kGotoEstimateRms_m = 0.20;
 constexpr double kGotoFinalError_m = 0.25;
+// The landmarks lie on the simulated ground (z = 0): the median |z| of the last cloud's points
+// (2026-12-24: 0.034 m over 25 points; a new landmark's depth is uncertain, max 0.88 m).
+constexpr double kLandmarkGroundMedian_m = 0.10;
 
 std::string source_path(const std::string& rel) { return std::string(KESTREL_SOURCE_DIR) + "/" + rel; }
 
@@ -79,6 +84,9 @@ class EstimationLoop : public ::testing::Test {
     vio_ = std::make_unique<dds::Reader<msgs::Odometry>>(
         *participant_, dds::topic_name(vehicle_, msgs::topics::kVioOdometry),
         msgs::QosProfile::kSensorData);
+    landmarks_ = std::make_unique<dds::Reader<msgs::PointCloud2>>(
+        *participant_, dds::topic_name(vehicle_, msgs::topics::kVioLandmarks),
+        msgs::QosProfile::kSensorData);
     commands_ = std::make_unique<gcs::CommandClient>(*participant_, vehicle_);
     truth_ = std::make_unique<sim::TruthReader>(sim::default_truth_path(vehicle_));
   }
@@ -86,6 +94,7 @@ class EstimationLoop : public ::testing::Test {
     truth_.reset();
     commands_.reset();
     vio_.reset();
+    landmarks_.reset();
     truth_topic_.reset();
     odometry_.reset();
     health_.reset();
@@ -166,6 +175,7 @@ class EstimationLoop : public ::testing::Test {
   std::unique_ptr<dds::Reader<msgs::VehicleStatus>> status_;
   std::unique_ptr<dds::Reader<msgs::EstimatorHealth>> health_;
   std::unique_ptr<dds::Reader<msgs::Odometry>> odometry_, truth_topic_, vio_;
+  std::unique_ptr<dds::Reader<msgs::PointCloud2>> landmarks_;
   std::unique_ptr<gcs::CommandClient> commands_;
   std::unique_ptr<sim::TruthReader> truth_;
 };
@@ -247,6 +257,45 @@ TEST_F(EstimationLoop, TakesOffOnlyWhenInitialisedHoversFliesAGotoAndLands) {
   ASSERT_TRUE(st.has_value());
   int vio_samples = 0;
   while (vio_->take()) ++vio_samples;
+  // The VIO's landmarks (vio/landmarks, sensor_msgs/PointCloud2 in w): the newest cloud, decoded
+  // by its own field table; the simulated ground is the plane z = 0 of w.
+  std::optional<dds::Sample<msgs::PointCloud2>> cloud;
+  int clouds = 0;
+  while (auto c = landmarks_->take()) {
+    cloud = std::move(*c);
+    ++clouds;
+  }
+  ASSERT_TRUE(cloud.has_value()) << "no vio/landmarks";
+  const msgs::PointCloud2& pc = **cloud;
+  EXPECT_EQ(dds::str(pc.header.frame_id), "world");
+  ASSERT_EQ(pc.fields._length, 7u);
+  const char* kNames[] = {"x", "y", "z", "distance_sigma_m", "id", "tracked_frames", "tracked"};
+  for (uint32_t i = 0; i < 7; ++i) EXPECT_EQ(dds::str(pc.fields._buffer[i].name), kNames[i]);
+  ASSERT_EQ(pc.data._length, pc.point_step * pc.width);
+  std::vector<double> ground_z_m;
+  std::vector<uint32_t> ids;
+  int tracked_points = 0;
+  for (uint32_t k = 0; k < pc.width; ++k) {
+    const uint8_t* point = pc.data._buffer + k * pc.point_step;
+    float xyz_sigma[4];
+    uint32_t id_frames[2];
+    std::memcpy(xyz_sigma, point + pc.fields._buffer[0].offset, sizeof(xyz_sigma));
+    std::memcpy(id_frames, point + pc.fields._buffer[4].offset, sizeof(id_frames));
+    ground_z_m.push_back(std::abs(xyz_sigma[2]));
+    ids.push_back(id_frames[0]);
+    tracked_points += point[pc.fields._buffer[6].offset];
+  }
+  std::sort(ground_z_m.begin(), ground_z_m.end());
+  std::sort(ids.begin(), ids.end());
+  const double median_ground_z_m = ground_z_m.empty() ? 1e9 : ground_z_m[ground_z_m.size() / 2];
+  std::printf("vio/landmarks: %d clouds, the last %u points (%d tracked), |z| over the ground: median "
+              "%.4f m, max %.4f m\n",
+              clouds, pc.width, tracked_points, median_ground_z_m,
+              ground_z_m.empty() ? 0.0 : ground_z_m.back());
+  EXPECT_GE(pc.width, 20u);
+  EXPECT_GE(tracked_points, 15);
+  EXPECT_EQ(std::adjacent_find(ids.begin(), ids.end()), ids.end()) << "landmark ids repeat";
+  EXPECT_LE(median_ground_z_m, kLandmarkGroundMedian_m);
 
   std::printf("hover 20 s: estimate vs truth RMS %.4f m (max %.4f, %d samples); truth vs reference RMS "
               "%.4f m (max %.4f)\n",
