@@ -191,7 +191,8 @@ constexpr std::array kDefinitions = {
         "float32 frame_cpu_p99_ms\nuint64 poses_applied\nuint64 poses_rejected\n"
         "float32 last_nis\nfloat32 recent_nis\nfloat32 pose_delay_ms\n"
         "float32 truth_position_error_m\nfloat32 truth_position_rms_m\n"
-        "float32 truth_yaw_error_deg\n"},
+        "float32 truth_yaw_error_deg\nuint32 gated_features\nfloat32 vio_mean_gate_nis\n"
+        "float32 vio_max_gate_nis\n"},
     Definition{
         "kestrel_msgs/MissionProgress",
         "uint8 STATE_NONE=0\nuint8 STATE_READY=1\nuint8 STATE_TAKING_OFF=2\nuint8 STATE_RUNNING=3\n"

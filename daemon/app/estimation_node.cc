@@ -284,6 +284,10 @@ struct EstimationNode::Impl {
             : static_cast<float>(std::sqrt(std::max(0.0, truth_error_sq_sum_m2) /
                                            static_cast<double>(truth_error_sq_m2.size())));
     s->truth_yaw_error_deg = static_cast<float>(truth_yaw_error_deg);
+    const bool inliers = h.last_frame.gated > h.last_frame.outliers;
+    s->gated_features = static_cast<uint32_t>(std::max(0, h.last_frame.gated));
+    s->vio_mean_gate_nis = inliers ? static_cast<float>(h.last_frame.mean_gate_nis) : NAN;
+    s->vio_max_gate_nis = inliers ? static_cast<float>(h.last_frame.max_gate_nis) : NAN;
     health_writer.write(*s, now_ns);
   }
 };

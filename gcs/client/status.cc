@@ -158,6 +158,9 @@ nlohmann::json to_json(const VehicleView& view) {
                       {"frame_cpu_p50_ms", number_or_null(e.frame_cpu_p50_ms)},
                       {"frame_cpu_p99_ms", number_or_null(e.frame_cpu_p99_ms)},
                       {"recent_nis", number_or_null(e.recent_nis)},
+                      {"gated_features", e.gated_features},
+                      {"vio_mean_gate_nis", number_or_null(e.vio_mean_gate_nis)},
+                      {"vio_max_gate_nis", number_or_null(e.vio_max_gate_nis)},
                       {"poses_applied", e.poses_applied},
                       {"poses_rejected", e.poses_rejected},
                       {"truth_position_error_m", number_or_null(e.truth_position_error_m)},
@@ -266,10 +269,13 @@ std::string format_table(const std::map<std::string, VehicleView>& views) {
         const msgs::EstimatorHealth& e = **view.estimator;
         std::snprintf(line, sizeof line,
                       "  estimator %s: %u/%u features tracked, VIO %.2f ms CPU per frame (p99 %.2f), "
-                      "NIS %.1f, poses %llu applied %llu rejected\n",
+                      "gate NIS mean %.2f max %.2f over %u, fusion NIS %.1f, poses %llu applied %llu "
+                      "rejected\n",
                       std::string(dds::str(e.state)).c_str(), e.tracked_features, e.active_features,
                       static_cast<double>(e.frame_cpu_p50_ms), static_cast<double>(e.frame_cpu_p99_ms),
-                      static_cast<double>(e.recent_nis), static_cast<unsigned long long>(e.poses_applied),
+                      static_cast<double>(e.vio_mean_gate_nis), static_cast<double>(e.vio_max_gate_nis),
+                      e.gated_features, static_cast<double>(e.recent_nis),
+                      static_cast<unsigned long long>(e.poses_applied),
                       static_cast<unsigned long long>(e.poses_rejected));
         out += line;
         if (std::isfinite(e.truth_position_error_m)) {

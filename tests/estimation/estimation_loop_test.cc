@@ -310,11 +310,12 @@ TEST_F(EstimationLoop, TakesOffOnlyWhenInitialisedHoversFliesAGotoAndLands) {
               static_cast<double>((**st).image_arrival_latency_p99_ms), static_cast<double>((**st).latency_p50_ms),
               static_cast<double>((**st).latency_p99_ms));
   if (h) {
-    std::printf("estimator: %s, %u/%u features, VIO CPU per frame p50 %.2f ms p99 %.2f ms, recent NIS %.1f, "
-                "%llu poses applied, %llu rejected\n",
+    std::printf("estimator: %s, %u/%u features, VIO CPU per frame p50 %.2f ms p99 %.2f ms, gate NIS mean "
+                "%.2f max %.2f over %u, recent NIS %.1f, %llu poses applied, %llu rejected\n",
                 dds::str((**h).state).data(), (**h).tracked_features, (**h).active_features,
                 static_cast<double>((**h).frame_cpu_p50_ms), static_cast<double>((**h).frame_cpu_p99_ms),
-                static_cast<double>((**h).recent_nis), static_cast<unsigned long long>((**h).poses_applied),
+                static_cast<double>((**h).vio_mean_gate_nis), static_cast<double>((**h).vio_max_gate_nis),
+                (**h).gated_features, static_cast<double>((**h).recent_nis), static_cast<unsigned long long>((**h).poses_applied),
                 static_cast<unsigned long long>((**h).poses_rejected));
   }
   EXPECT_GT(hover_est.n, 500);
@@ -326,6 +327,9 @@ TEST_F(EstimationLoop, TakesOffOnlyWhenInitialisedHoversFliesAGotoAndLands) {
   EXPECT_GT(vio_samples, 0);
   ASSERT_TRUE(h.has_value());
   EXPECT_EQ(dds::str((**h).state), "tracking");
+  EXPECT_GE((**h).gated_features, (**h).tracked_features);
+  EXPECT_TRUE(std::isfinite((**h).vio_mean_gate_nis));
+  EXPECT_LE((**h).vio_mean_gate_nis, (**h).vio_max_gate_nis);
   EXPECT_TRUE(std::isfinite((**st).image_latency_p99_ms));
   EXPECT_TRUE(std::isfinite((**st).image_arrival_latency_p99_ms));  // every fused frame was read here
 
