@@ -94,6 +94,7 @@ struct EstimationNode::Impl {
   std::deque<std::pair<int64_t, int64_t>> received;   // (exposure, daemon time read), newest last
   int64_t pose_t_out_ns = -1;  // Estimator::output_pose_t_ns when odometry was last returned
   int64_t held_pose_t_ns = -1;  // the newest VIO pose in the odometry last returned
+  fusion::FusionOutput last_output;  // the fused state step() last returned (published after it)
   int64_t next_health_ns = 0, next_truth_ns = 0;
   std::optional<flight::Odometry> last_truth;
   double truth_error_m = NAN, truth_yaw_error_deg = NAN;
@@ -146,33 +147,30 @@ struct EstimationNode::Impl {
     odometry_writer.write(*m, out.t_ns);
   }
 
-  void publish_vio() {
-    const auto od = estimator->vio_odometry();
+  void publish_vio(const vio::Odometry& od) {
     const auto T_o_b = estimator->T_o_b();
-    if (!od || !T_o_b) return;
+    if (!T_o_b) return;
     const estimation::Transform T_w_b = estimator->T_w_o() * *T_o_b;
     const Eigen::Quaterniond q_w_o = estimator->T_w_o().rotation();
     const Eigen::Quaterniond q_w_b = T_w_b.rotation();
     dds::Sample<msgs::Odometry> m;
-    set_header(m->header, od->t_ns, "world");
+    set_header(m->header, od.t_ns, "world");
     dds::set_string(m->child_frame_id, "base_link_vio");
     m->pose.pose.position = {T_w_b.translation().x(), T_w_b.translation().y(),
                              T_w_b.translation().z()};
     m->pose.pose.orientation = {q_w_b.x(), q_w_b.y(), q_w_b.z(), q_w_b.w()};
     // Velocity of v (not b: the lever arm's rotation term is left out), in base_link.
-    const Eigen::Vector3d v_b = q_w_b.conjugate() * (q_w_o * od->v_o_mps);
+    const Eigen::Vector3d v_b = q_w_b.conjugate() * (q_w_o * od.v_o_mps);
     m->twist.twist.linear = {v_b.x(), v_b.y(), v_b.z()};
-    const Eigen::Vector3d w_b = estimator->T_b_v().rotation() * od->omega_v_radps;
+    const Eigen::Vector3d w_b = estimator->T_b_v().rotation() * od.omega_v_radps;
     m->twist.twist.angular = {w_b.x(), w_b.y(), w_b.z()};
     // The VIO's covariance of the pose of v in o (p in o, attitude right perturbation of v).
-    set_covariance(m->pose.covariance, od->pose_cov);
-    vio_writer.write(*m, od->t_ns);
+    set_covariance(m->pose.covariance, od.pose_cov);
+    vio_writer.write(*m, od.t_ns);
   }
 
   // The VIO's active landmarks as a point cloud in w (topics.h, kVioLandmarks: the fields).
-  void publish_landmarks() {
-    const auto od = estimator->vio_odometry();
-    if (!od) return;
+  void publish_landmarks(int64_t stamp_ns) {
     const std::vector<vio::LandmarkOutput> landmarks = estimator->vio().landmarks();
     struct Field {
       const char* name;
@@ -191,7 +189,7 @@ struct EstimationNode::Impl {
                                                {"tracked", 24, kUint8}}};
     constexpr uint32_t kPointStep = 28;  // 25 bytes of fields, padded to 4
     dds::Sample<msgs::PointCloud2> m;
-    set_header(m->header, od->t_ns, "world");
+    set_header(m->header, stamp_ns, "world");
     m->height = 1;
     m->width = static_cast<uint32_t>(landmarks.size());
     auto fields = dds::alloc_sequence(m->fields, static_cast<uint32_t>(kFields.size()));
@@ -212,21 +210,24 @@ struct EstimationNode::Impl {
       const Eigen::Vector3d p_w = T_w_o * l.p_o_m;
       // distance d = 1 / rho: sigma_d = sigma_rho / rho^2 (first order).
       const double rho = l.inverse_distance_per_m;
-      const float sigma_d =
-          rho > 0.0 ? static_cast<float>(std::sqrt(std::max(0.0, l.inverse_distance_var)) / (rho * rho))
-                    : std::numeric_limits<float>::infinity();
-      const float xyz[4] = {static_cast<float>(p_w.x()), static_cast<float>(p_w.y()),
-                            static_cast<float>(p_w.z()), sigma_d};
-      const uint32_t counts[2] = {static_cast<uint32_t>(std::max<int64_t>(0, l.id)),
-                                  static_cast<uint32_t>(std::max(0, l.tracked_frames))};
+      const double sigma_rho = std::sqrt(std::max(0.0, l.inverse_distance_var));
+      const float sigma_d = rho > 0.0 ? static_cast<float>(sigma_rho / (rho * rho))
+                                      : std::numeric_limits<float>::infinity();
       uint8_t* point = data.data() + k * kPointStep;
       std::memset(point, 0, kPointStep);
-      std::memcpy(point, xyz, sizeof(xyz));
-      std::memcpy(point + 16, counts, sizeof(counts));
-      point[24] = l.tracked ? 1 : 0;
+      const auto put = [point, &kFields](size_t field, auto value) {
+        std::memcpy(point + kFields[field].offset, &value, sizeof(value));
+      };
+      put(0, static_cast<float>(p_w.x()));
+      put(1, static_cast<float>(p_w.y()));
+      put(2, static_cast<float>(p_w.z()));
+      put(3, sigma_d);
+      put(4, static_cast<uint32_t>(std::max<int64_t>(0, l.id)));
+      put(5, static_cast<uint32_t>(std::max(0, l.tracked_frames)));
+      put(6, static_cast<uint8_t>(l.tracked ? 1 : 0));
       if (!p_w.allFinite()) m->is_dense = false;
     }
-    landmarks_writer.write(*m, od->t_ns);
+    landmarks_writer.write(*m, stamp_ns);
   }
 
   void publish_truth(int64_t now_ns) {
@@ -338,17 +339,17 @@ std::optional<flight::Odometry> EstimationNode::step(int64_t now_ns, const N1Tel
       moved = m.estimator->add_body_imu(u, t.q_w_b);
     }
   }
-  // A newer VIO pose in the state than in the last odometry handed out (applied at its frame,
-  // or when the IMU reached a waiting one; with output_pending_poses at its frame in any case):
-  // the state changed without a new IMU sample.
-  // The cheap stamp says when to look; the output says which pose it holds (a waiting pose the
-  // output predictor's gate rejects is not in it, so it is no new camera pose).
+  // A newer VIO pose than in the last odometry handed out (applied at its frame, or when the IMU
+  // reached a waiting one; with output_pending_poses at its frame in any case) changes the state
+  // without a new IMU sample. The cheap stamp says when to look; the output says which pose it
+  // holds (a waiting pose the output predictor's gate rejects is not in it: no new camera pose).
   const int64_t pose_t_ns = m.estimator->output_pose_t_ns();
   if (!moved && pose_t_ns == m.pose_t_out_ns) return std::nullopt;
   int64_t held_pose_t_ns = -1;
   const fusion::FusionOutput out = m.estimator->output(&held_pose_t_ns);
   if (!out.valid) return std::nullopt;
   m.pose_t_out_ns = pose_t_ns;
+  m.last_output = out;
   m.new_pose = held_pose_t_ns != m.held_pose_t_ns;
   m.held_pose_t_ns = held_pose_t_ns;
   if (moved) {
@@ -368,12 +369,14 @@ void EstimationNode::publish(int64_t now_ns) {
   Impl& m = *impl_;
   if (m.odometry_due) {
     m.odometry_due = false;
-    m.publish_fused(m.estimator->output());
+    m.publish_fused(m.last_output);
   }
   if (m.vio_due) {
     m.vio_due = false;
-    m.publish_vio();
-    m.publish_landmarks();
+    if (const auto od = m.estimator->vio_odometry()) {
+      m.publish_vio(*od);
+      m.publish_landmarks(od->t_ns);
+    }
   }
   m.publish_truth(now_ns);
   m.publish_health(now_ns);

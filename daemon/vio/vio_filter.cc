@@ -568,9 +568,9 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
   // Bucketing: a grid of about detection_buckets cells; per cell the strongest FAST corner (level
   // 0, non-maximum suppressed, threshold fast_threshold) that is not within min_feature_distance
   // of a feature and whose patch fits on every level ("eligible"). Pixel u is in column
-  // floor(u gx / W) (the last one clamped), rows alike.
-  const int W = image.width_px, H = image.height_px;
-  const double aspect = static_cast<double>(W) / H;
+  // floor(u gx / w_px) (the last one clamped), rows alike.
+  const int w_px = image.width_px, h_px = image.height_px;
+  const double aspect = static_cast<double>(w_px) / h_px;
   const int gx =
       std::max(1, static_cast<int>(std::round(std::sqrt(options_.detection_buckets * aspect))));
   const int gy = std::max(1, options_.detection_buckets / gx);
@@ -585,8 +585,8 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
     if (!patch_in_image(pyramid_, uv, options_.patch_size_px, 0, options_.pyramid_levels - 1)) {
       return;
     }
-    const int bx = std::min(gx - 1, static_cast<int>(uv.x() * gx / W));
-    const int by = std::min(gy - 1, static_cast<int>(uv.y() * gy / H));
+    const int bx = std::min(gx - 1, static_cast<int>(uv.x() * gx / w_px));
+    const int by = std::min(gy - 1, static_cast<int>(uv.y() * gy / h_px));
     int& b = best[static_cast<size_t>(by) * gx + bx];
     if (b < 0 || corners[c].response > corners[b].response) b = c;
   };
@@ -606,14 +606,15 @@ void VioFilter::add_features(const ImageView& image, FrameReport* report) {
     for (int by = 0; by < gy; ++by) {
       for (int bx = 0; bx < gx; ++bx) {
         if (best[static_cast<size_t>(by) * gx + bx] >= 0) continue;
-        // Pixels of the cell: ceil(bx W / gx) <= u < ceil((bx + 1) W / gx), the last to W.
-        const int x0 = (bx * W + gx - 1) / gx;
-        const int x1 = bx + 1 == gx ? W : ((bx + 1) * W + gx - 1) / gx;
-        const int y0 = (by * H + gy - 1) / gy;
-        const int y1 = by + 1 == gy ? H : ((by + 1) * H + gy - 1) / gy;
+        // Pixels of the cell: ceil(bx w_px / gx) <= u < ceil((bx + 1) w_px / gx), the last to w_px.
+        const int x0 = (bx * w_px + gx - 1) / gx;
+        const int x1 = bx + 1 == gx ? w_px : ((bx + 1) * w_px + gx - 1) / gx;
+        const int y0 = (by * h_px + gy - 1) / gy;
+        const int y1 = by + 1 == gy ? h_px : ((by + 1) * h_px + gy - 1) / gy;
         if (x1 <= x0 || y1 <= y0) continue;
-        const cv::Rect roi(cv::Point(std::max(0, x0 - kMargin_px), std::max(0, y0 - kMargin_px)),
-                           cv::Point(std::min(W, x1 + kMargin_px), std::min(H, y1 + kMargin_px)));
+        const cv::Rect roi(
+            cv::Point(std::max(0, x0 - kMargin_px), std::max(0, y0 - kMargin_px)),
+            cv::Point(std::min(w_px, x1 + kMargin_px), std::min(h_px, y1 + kMargin_px)));
         cell_corners.clear();
         cv::FAST(im(roi), cell_corners, options_.fast_threshold, /*nonmaxSuppression=*/true);
         for (cv::KeyPoint kp : cell_corners) {
