@@ -385,11 +385,19 @@ TEST_F(FailsafeFlight, MissionGeofenceBreachTakesTheMissionsAction) {
   auto hold = wait_status(failsafe_is("hold", "geofence_breach"), 60.0);
   ASSERT_TRUE(hold) << last_status_text();
   EXPECT_NE(hold->reason.find("mission 'fenced_line' fence"), std::string::npos) << hold->reason;
+  // Where along the line the hold began depends on when this test saw x > 0.6 m (wall time,
+  // while the lockstep simulation runs as fast as it can), so the pause is judged from there: at
+  // the mission's 0.3 m/s and 0.5 m/s^2 the hold stops within 0.1 m, flying on would cover
+  // 0.9 m in the next 3 s.
+  const auto t_hold = truth_->read();
+  ASSERT_TRUE(t_hold);
   std::this_thread::sleep_for(std::chrono::seconds(3));  // the gust is over; holding
   expect_safe_end(false);
   const auto t = truth_->read();
   ASSERT_TRUE(t);
-  EXPECT_LT(t->p_w_b_m.x(), 1.6) << "the mission went on instead of pausing";
+  EXPECT_LT(t->p_w_b_m.x(), t_hold->p_w_b_m.x() + 0.3)
+      << "the mission went on instead of pausing (hold began at x " << t_hold->p_w_b_m.x() << " m)";
+  EXPECT_LT(t->p_w_b_m.x(), 3.0) << "the mission reached its waypoint";
   const auto progress = flight_->kestrel({"mission", "status", "--json"});
   EXPECT_NE(progress.out.find("\"paused\""), std::string::npos) << progress.out << progress.err;
   row("mission fence (0.3 m polygon) breached by a 15 m/s side gust", "the mission's breach action (hold), mission paused",
